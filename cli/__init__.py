@@ -1,0 +1,1 @@
+"""The path-detail command line."""

@@ -1,0 +1,62 @@
+"""``path-detail encode paths.json|drawing.svg [-o OUT.exr] [--grid N|WxH] [--margin CELLS] [--report r.json]``"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+from path_detail.encode import tolerances as tol
+from rich.table import Table
+
+from .common import console, handles_errors, out, write_report
+
+
+def default_output(src: Path) -> Path:
+    """``bricks.paths.json`` → ``bricks.exr``; ``ornament.svg`` → ``ornament.exr``."""
+    name = src.name
+    for suffix in (".paths.json", ".json", ".svg"):
+        if name.lower().endswith(suffix):
+            return src.with_name(name[: -len(suffix)] + ".exr")
+    return src.with_suffix(".exr")
+
+
+@handles_errors
+def encode(
+    source: Path = typer.Argument(..., help="paths.json (format path-detail/paths v1) or an SVG drawing."),
+    output: Path | None = typer.Option(None, "-o", "--output", help="Encoded EXR (default: beside the input)."),
+    grid: str | None = typer.Option(None, "--grid", help="Grid N or WxH (default: cell ≈ mean feature width)."),
+    margin: float = typer.Option(tol.AA_MARGIN_CELLS, "--margin", help="AA margin added to footprints, in cells."),
+    report: Path | None = typer.Option(None, "--report", help="Write the figures as JSON."),
+) -> None:
+    """Encode texture-space paths into the grid and data textures (one OpenEXR file)."""
+    from path_detail.encode.encoder import encode_file
+    from path_detail.encode.exr import write_encoded
+
+    dest = output or default_output(source)
+    res = encode_file(source, grid=grid, margin_cells=margin)
+    write_encoded(dest, res.encoded)
+    for w in res.warnings:
+        console.print(f"[yellow]warning:[/] {w}", soft_wrap=True)
+    rep = res.report()
+    rep["output"] = str(dest)
+    table = Table(title=f"{source.name} → {dest.name}", show_header=True, header_style="bold")
+    for col in ("texture", "resolution", "KB"):
+        table.add_column(col, justify="right" if col != "texture" else "left")
+    table.add_row("grid", rep["grid"], f"{rep['grid_bytes'] / 1024:.1f}")
+    table.add_row("data", rep["data"], f"{rep['data_bytes'] / 1024:.1f}")
+    table.add_row("total", "", f"{rep['kb']:.1f}")
+    out.print(table)
+    out.print(
+        f"{rep['paths']} paths, {rep['elements']} elements ({rep['cap_elements']} caps), "
+        f"{rep['cells_nonempty']} non-empty cells, {rep['special_cells']} special "
+        f"({rep['corners']} corners, {rep['t_junctions']} T junctions, {rep['caps']} caps, "
+        f"{rep['crossing_cells']} crossing cells) in {rep['seconds'] * 1000:.0f} ms"
+    )
+    if rep["unresolved_relations"]:
+        console.print(f"[yellow]warning:[/] {rep['unresolved_relations']} relations did not fit the cell lists "
+                      "(more than two per element in a cell); those joints render as plain overlaps")
+    write_report(report, rep)
+
+
+def register(app: typer.Typer) -> None:
+    app.command("encode")(encode)

@@ -1,0 +1,137 @@
+"""``path-detail render MODEL``: draw a mesh with its path-based detail, headless (EGL).
+
+Examples::
+
+    path-detail render samples/plane.obj -o plane.png
+    path-detail render samples/sphere.obj --view 20,30,3 --light 120,40 --size 800x600 -o s.exr
+    path-detail render model.glb --detail engraving.svg --aov depth,normal,feature --report r.json
+
+Detail: ``--detail FILE`` (an encoded ``.exr``, or a ``.paths.json`` / ``.svg`` encoded on the fly and
+cached), else a sidecar next to the model (``model.exr``, ``model.paths.json``, ``model.svg``), else
+none (the base surface). ``--aov`` writes ``OUT.<name>.exr`` beside the output.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.table import Table
+
+from .common import Timer, UsageError, atomic_output, handles_errors, out, write_report
+
+AOV_NAMES = ("depth", "normal", "feature")
+
+
+def _aov_list(text: str | None) -> list[str]:
+    if not text:
+        return []
+    names = [a.strip().lower() for a in text.split(",") if a.strip()]
+    bad = [a for a in names if a not in AOV_NAMES]
+    if bad:
+        raise UsageError(f"--aov: unknown buffer(s) {', '.join(bad)} (choose from {', '.join(AOV_NAMES)})")
+    return list(dict.fromkeys(names))
+
+
+@handles_errors
+def render(
+    model: Annotated[Path, typer.Argument(help="Mesh file (OBJ, PLY, glTF, GLB).")],
+    output: Annotated[Path | None, typer.Option("-o", "--output", help="Image: .png (8-bit sRGB) or .exr "
+                                                 "(linear float). Default: MODEL_STEM.png here.")] = None,
+    detail: Annotated[Path | None, typer.Option("--detail", help="Encoded .exr, or .paths.json / .svg.")] = None,
+    no_detail: Annotated[bool, typer.Option("--no-detail", help="Ignore any sidecar detail.")] = False,
+    size: Annotated[str, typer.Option("--size", help="WxH pixels.")] = "512x512",
+    view: Annotated[str | None, typer.Option("--view", help="AZIMUTH,ELEVATION[,DISTANCE]: degrees around "
+                                              "the model's centre, distance in bounding radii (2.5).")] = None,
+    fov: Annotated[float, typer.Option("--fov", help="Vertical field of view, degrees.")] = 35.0,
+    light: Annotated[str | None, typer.Option("--light", help="AZIMUTH,ELEVATION of the light, degrees.")] = None,
+    no_shadows: Annotated[bool, typer.Option("--no-shadows", help="Do not trace shadows (section 5.6).")] = False,
+    generic: Annotated[bool, typer.Option("--generic", help="Force the all-on shader variant.")] = False,
+    flat: Annotated[bool, typer.Option("--flat", help="Do not track the mesh's curvature along the ray.")] = False,
+    aov: Annotated[str | None, typer.Option("--aov", help="Extra EXR buffers: depth,normal,feature.")] = None,
+    frames: Annotated[int, typer.Option("--frames", min=1, help="Timed frames (median reported).")] = 5,
+    warmup: Annotated[int, typer.Option("--warmup", min=0, help="Untimed frames before timing.")] = 2,
+    report: Annotated[Path | None, typer.Option("--report", help="Write a JSON report here.")] = None,
+) -> None:
+    """Render MODEL with its path-based surface detail into an image."""
+    from path_detail.render import camera as cam
+    from path_detail.render.detail import find_sidecar, load_detail
+    from path_detail.render.image import DISPLAY_SUFFIXES, LINEAR_SUFFIXES
+    from path_detail.render.mesh import load_mesh
+    from path_detail.render.output import aov_path, write_aov, write_color
+    from path_detail.render.renderer import Renderer, RenderOptions
+
+    aovs = _aov_list(aov)
+    output = output or Path(f"{model.stem}.png")
+    if output.suffix.lower() not in (*DISPLAY_SUFFIXES, *LINEAR_SUFFIXES):
+        raise UsageError(f"-o {output}: unknown image format (use .png, .tif, .jpg or .exr)")
+    width, height = cam.parse_size(size)
+    view_t = cam.parse_view(view)
+    light_t = cam.parse_light(light)
+
+    with Timer() as t_load:
+        mesh = load_mesh(model)
+        source = None if no_detail else (detail or find_sidecar(model))
+        scene = load_detail(source) if source is not None else None
+    camera = cam.orbit_camera(mesh.centre, mesh.radius, view_t, fov, (width, height))
+    options = RenderOptions(shadows=not no_shadows, generic=generic, curved=False if flat else None)
+    renderer = Renderer(mesh, (width, height), scene, options)
+    frame = renderer.render(camera, light_t)
+    timing = renderer.time(camera, light_t, frames=frames, warmup=warmup)
+    error = renderer.ctx.error
+    if error != "GL_NO_ERROR":
+        raise UsageError(f"OpenGL reported {error} while rendering")
+
+    written = [str(output)]
+    with atomic_output(output) as tmp:
+        write_color(tmp, frame, output.suffix)
+    for name in aovs:
+        dest = aov_path(output, name)
+        with atomic_output(dest) as tmp:
+            write_aov(tmp, frame, name)
+        written.append(f"{dest} ({name})")
+
+    detail_text = "none (base surface)"
+    if scene is not None:
+        detail_text = scene.source if scene.encoded_from is None else f"{scene.encoded_from} (encoded, cached)"
+    uv_text = "from the file" if mesh.uv_source == "file" else f"xatlas, {mesh.charts} charts"
+    defines = renderer.defines
+    table = Table(show_header=False, box=None, pad_edge=False)
+    table.add_row("mesh", f"{model} · {len(mesh.faces)} triangles · UVs {uv_text}")
+    table.add_row("detail", detail_text)
+    table.add_row("variant", " ".join(f"{k}={v}" for k, v in defines.items()))
+    table.add_row("image", f"{width}×{height} · view {view_t[0]:g},{view_t[1]:g},{view_t[2]:g} · "
+                  f"light {light_t[0]:g},{light_t[1]:g}")
+    table.add_row("time", f"{timing.ms_per_frame:.2f} ms/frame (median of {timing.frames}, "
+                  f"{timing.warmup} warm-up) on {renderer.gl_renderer}")
+    table.add_row("wrote", "\n".join(written))
+    out.print(table)
+    write_report(report, {
+        "command": "render",
+        "model": str(model),
+        "triangles": int(len(mesh.faces)),
+        "uv_source": mesh.uv_source,
+        "charts": mesh.charts,
+        "detail": None if scene is None else scene.source,
+        "encoded_from": None if scene is None else scene.encoded_from,
+        "output": str(output),
+        "aovs": aovs,
+        "width": width,
+        "height": height,
+        "view": list(view_t),
+        "fov": fov,
+        "light": list(light_t),
+        "frames": timing.frames,
+        "warmup": timing.warmup,
+        "ms_per_frame": timing.ms_per_frame,
+        "ms_all": timing.ms_all,
+        "defines": defines,
+        "gl_renderer": renderer.gl_renderer,
+        "load_seconds": t_load.seconds,
+    })
+    renderer.release()
+
+
+def register(app: typer.Typer) -> None:
+    app.command("render")(render)

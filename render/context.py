@@ -1,0 +1,60 @@
+"""The headless OpenGL context: moderngl on EGL (Mesa llvmpipe without a GPU, the driver's EGL with one).
+
+Use :func:`get_context` (one context per process, created on first use) rather than creating contexts
+freely: EGL contexts are not cheap and some drivers leak them.
+"""
+
+from __future__ import annotations
+
+import moderngl
+
+#: the OpenGL version the shaders need (``#version 430 core``: SSBO-free, but 4.3 gives us explicit
+#: uniform locations, ``textureSize`` on float textures and large fragment loops without surprises).
+REQUIRED_GL = 430
+
+INSTALL_HINT = (
+    "install an EGL OpenGL driver (Debian/Ubuntu: apt-get install libegl1 libegl-mesa0 libgl1-mesa-dri)"
+)
+
+_CONTEXT: moderngl.Context | None = None
+
+
+class ContextError(ValueError):
+    """No usable OpenGL context: the message is one line and says what to install."""
+
+
+def create_context(require: int = REQUIRED_GL) -> moderngl.Context:
+    """Create a standalone moderngl context on EGL with at least OpenGL ``require`` (e.g. 430 = 4.3).
+
+    Raises :class:`ContextError` (one line, with the packages to install) when EGL or a recent enough
+    OpenGL is missing.
+    """
+    try:
+        ctx = moderngl.create_standalone_context(backend="egl", require=require)
+    except Exception as exc:  # moderngl / glcontext raise bare Exceptions for a missing libEGL
+        reason = " ".join(str(exc).split()) or type(exc).__name__
+        raise ContextError(
+            f"cannot create an OpenGL {require // 100}.{require % 100 // 10} context on EGL ({reason}); "
+            f"{INSTALL_HINT}"
+        ) from exc
+    if ctx.version_code < require:
+        got = ctx.version_code
+        ctx.release()
+        raise ContextError(
+            f"OpenGL {got // 100}.{got % 100 // 10} found, {require // 100}.{require % 100 // 10} needed; "
+            f"{INSTALL_HINT}"
+        )
+    return ctx
+
+
+def get_context() -> moderngl.Context:
+    """The process's shared context (created on first call)."""
+    global _CONTEXT
+    if _CONTEXT is None:
+        _CONTEXT = create_context()
+    return _CONTEXT
+
+
+def gl_renderer(ctx: moderngl.Context) -> str:
+    """``GL_RENDERER``, e.g. ``llvmpipe (LLVM 15.0.6, 256 bits)``."""
+    return str(ctx.info.get("GL_RENDERER", "unknown"))

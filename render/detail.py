@@ -1,0 +1,240 @@
+"""The detail a render draws: the encoded grid and data textures (``docs/format.md``), where they come
+from, and the shader variant they call for.
+
+:func:`load_detail` is the one place that talks to the encoder: an encoded ``.exr`` is read with
+``path_detail.encode.exr.read_encoded``; a ``.paths.json`` / ``.svg`` is encoded with
+``path_detail.encode.encoder.encode_file`` and cached (keyed by the file's content and the encoder's
+source) so the next render reads the cache.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import moderngl
+import numpy as np
+
+from .mesh import Material
+
+#: capability flags read from the EXR metadata (``pathdetail:<name>``), all default 0
+FLAGS = ("has_quadratic", "has_multi", "has_special", "has_protrusion", "has_perturbation",
+         "has_crossing", "has_non_height_field")
+#: sizes of the generic (all-on) variant: at least these, more if the scene needs more
+GENERIC_MAX_HITS = 16
+GENERIC_MAX_LIST = 16
+
+
+class InputError(ValueError):
+    """Detail that cannot be used (one line naming the file)."""
+
+
+@dataclass
+class Detail:
+    """Encoded detail. ``grid`` ``(M, N, 4) float32`` (row ``j`` is ``v ∈ [j/M, (j+1)/M)``), ``data``
+    ``(H, W, 4) float32`` (texel ``k`` at row ``k // W``, column ``k % W``), ``meta`` the metadata
+    (keys without the ``pathdetail:`` prefix)."""
+
+    grid: np.ndarray
+    data: np.ndarray
+    meta: dict[str, Any] = field(default_factory=dict)
+    source: str = ""
+    encoded_from: str | None = None  # the paths.json / svg this was encoded from, if any
+    cache: str | None = None  # the cache file used, if any
+
+    def flag(self, name: str) -> bool:
+        return bool(int(float(self.meta.get(name, 0) or 0)))
+
+    def number(self, name: str, default: float = 0.0) -> float:
+        try:
+            return float(self.meta.get(name, default))
+        except (TypeError, ValueError):
+            return default
+
+    @property
+    def header(self) -> tuple[int, int, int, int]:
+        """Data texel 0: ``(layout version, profiles_start, materials_start, perturbations_start)``."""
+        return tuple(int(x) for x in self.data.reshape(-1, 4)[0])  # type: ignore[return-value]
+
+    @property
+    def scene_texel(self) -> tuple[float, float, int, int]:
+        """Data texel 1: ``(h_top, h_min, max_hits, element_count)``."""
+        t = self.data.reshape(-1, 4)[1]
+        return float(t[0]), float(t[1]), int(t[2]), int(t[3])
+
+    @property
+    def base_material(self) -> Material | None:
+        """Material 0 of the data texture (the scene's base material)."""
+        flat = self.data.reshape(-1, 4)
+        start = self.header[2]
+        if start <= 0 or start + 1 >= len(flat):
+            return None
+        a, b = flat[start], flat[start + 1]
+        return Material(tuple(map(float, a[:3])), tuple(map(float, b[:3])), max(float(a[3]), 1.0))
+
+    def upload(self, ctx: moderngl.Context, program: moderngl.Program) -> list[moderngl.Texture]:
+        """Create the two float textures (nearest, texelFetch) and bind the samplers to units 0 and 1."""
+        m, n = self.grid.shape[:2]
+        h, w = self.data.shape[:2]
+        grid = ctx.texture((n, m), 4, np.ascontiguousarray(self.grid, dtype=np.float32).tobytes(), dtype="f4")
+        data = ctx.texture((w, h), 4, np.ascontiguousarray(self.data, dtype=np.float32).tobytes(), dtype="f4")
+        for tex in (grid, data):
+            tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
+            tex.repeat_x = tex.repeat_y = False
+        if "u_grid" in program:
+            program["u_grid"].value = 0
+        if "u_data" in program:
+            program["u_data"].value = 1
+        return [grid, data]
+
+    def set_uniforms(self, setter: Callable[[str, object], None]) -> None:
+        m, n = self.grid.shape[:2]
+        _, profiles, materials, perturbations = self.header
+        h_top, h_min, _, _ = self.scene_texel
+        setter("u_grid_size", (n, m))
+        setter("u_data_width", int(self.data.shape[1]))
+        setter("u_sections", (profiles, materials, perturbations))
+        setter("u_h_top", float(h_top))
+        setter("u_h_min", float(h_min))
+
+
+def variant_defines(
+    detail: Detail | None, *, shadows: bool = True, curved: bool = False, aa: bool = False,
+    generic: bool = False,
+) -> dict[str, int]:
+    """The ``#define``s of the shader variant: only what the scene and the options call for, or with
+    ``generic`` every data flag on (sizes at least the generic defaults)."""
+    defines: dict[str, int] = {"HAS_DETAIL": int(detail is not None)}
+    if detail is not None:
+        max_hits = max(2, int(detail.number("max_hits", detail.scene_texel[2])))
+        max_list = max(1, int(detail.number("max_list", 1)))
+        if generic:
+            defines.update(HAS_QUADRATIC=1, HAS_CSG=1, HAS_PROTRUSION=1, HAS_PERTURBATION=1,
+                           CONFIG_MAX_HITS=max(max_hits, GENERIC_MAX_HITS),
+                           CONFIG_MAX_LIST=max(max_list, GENERIC_MAX_LIST))
+        else:
+            csg = detail.flag("has_multi") or detail.flag("has_special") or detail.flag("has_crossing")
+            defines.update(
+                HAS_QUADRATIC=int(detail.flag("has_quadratic")),
+                HAS_CSG=int(csg),
+                HAS_PROTRUSION=int(detail.flag("has_protrusion") or detail.scene_texel[0] > 0),
+                HAS_PERTURBATION=int(detail.flag("has_perturbation")),
+                CONFIG_MAX_HITS=max_hits,
+                CONFIG_MAX_LIST=max_list,
+            )
+    defines.update(VARIANT_AA=int(aa), VARIANT_SHADOWS=int(shadows), VARIANT_CURVED=int(curved))
+    return defines
+
+
+# --- where detail comes from --------------------------------------------------------------------------
+
+ENCODED_SUFFIXES = (".exr",)
+SOURCE_SUFFIXES = (".paths.json", ".json", ".svg")
+
+
+def _suffix(path: Path) -> str:
+    name = path.name.lower()
+    return ".paths.json" if name.endswith(".paths.json") else path.suffix.lower()
+
+
+def find_sidecar(model: str | Path) -> Path | None:
+    """The detail file next to ``model``: ``<stem>.exr``, else ``<stem>.paths.json``, else ``<stem>.svg``."""
+    model = Path(model)
+    for name in (f"{model.stem}.exr", f"{model.stem}.paths.json", f"{model.stem}.svg"):
+        candidate = model.with_name(name)
+        if candidate.is_file():
+            return candidate
+    return None
+
+
+def cache_dir() -> Path:
+    """``$PATH_DETAIL_CACHE``, else ``$XDG_CACHE_HOME/path-detail``, else ``~/.cache/path-detail``."""
+    if os.environ.get("PATH_DETAIL_CACHE"):
+        return Path(os.environ["PATH_DETAIL_CACHE"])
+    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return Path(base) / "path-detail"
+
+
+def _encoder_fingerprint() -> str:
+    """Changes whenever the encoder's source changes (so a cache never outlives an encoder fix)."""
+    try:
+        import path_detail.encode as enc
+    except ImportError:
+        return "none"
+    h = hashlib.sha256()
+    for p in sorted(Path(enc.__file__).parent.glob("*.py")):
+        h.update(p.name.encode())
+        h.update(p.read_bytes())
+    return h.hexdigest()[:16]
+
+
+def read_encoded_file(path: str | Path) -> Detail:
+    """Read an encoded EXR with the encoder's reader, as :class:`Detail`."""
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(f"{path}: no such detail file")
+    try:
+        from path_detail.encode.exr import read_encoded
+    except ImportError as exc:
+        raise InputError(f"{path}: the encoder's EXR reader (path_detail.encode.exr) is not available") from exc
+    result = read_encoded(path)
+    return _as_detail(result, str(path))
+
+
+def _as_detail(result: Any, source: str) -> Detail:
+    """Adapt the encoder's result (object with ``grid``/``data``/``meta`` or a tuple) to :class:`Detail`."""
+    if isinstance(result, Detail):
+        return result
+    if isinstance(result, tuple):
+        grid, data, meta = result[0], result[1], (result[2] if len(result) > 2 else {})
+    else:
+        grid = result.grid
+        data = result.data
+        meta = getattr(result, "meta", None) or getattr(result, "metadata", None) or {}
+    meta = {str(k).removeprefix("pathdetail:"): v for k, v in dict(meta).items()}
+    grid = np.asarray(grid, dtype=np.float32)
+    data = np.asarray(data, dtype=np.float32)
+    if grid.ndim != 3 or grid.shape[2] != 4 or data.ndim != 3 or data.shape[2] != 4:
+        raise InputError(f"{source}: grid and data must be RGBA images")
+    return Detail(grid=grid, data=data, meta=meta, source=source)
+
+
+def load_detail(path: str | Path, **encode_options: Any) -> Detail:
+    """Detail from ``path``: an encoded ``.exr`` as it is; a ``.paths.json`` / ``.svg`` encoded on the fly
+    (cached under :func:`cache_dir`)."""
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(f"{path}: no such detail file")
+    suffix = _suffix(path)
+    if suffix in ENCODED_SUFFIXES:
+        return read_encoded_file(path)
+    if suffix not in SOURCE_SUFFIXES:
+        raise InputError(f"{path}: unknown detail format (use an encoded .exr, a .paths.json or an .svg)")
+    key = hashlib.sha256(path.read_bytes() + repr(sorted(encode_options.items())).encode()).hexdigest()[:16]
+    cached = cache_dir() / f"{path.name}.{key}.{_encoder_fingerprint()}.exr"
+    if not cached.is_file():
+        _encode_to(path, cached, **encode_options)
+    detail = read_encoded_file(cached)
+    detail.encoded_from, detail.cache = str(path), str(cached)
+    return detail
+
+
+def _encode_to(source: Path, dest: Path, **options: Any) -> None:
+    try:
+        from path_detail.encode.encoder import encode_file
+        from path_detail.encode.exr import write_encoded
+    except ImportError as exc:
+        raise InputError(f"{source}: the encoder (path_detail.encode.encoder) is not available") from exc
+    result = encode_file(source, **options)
+    dest.parent.mkdir(parents=True, exist_ok=True)
+    tmp = dest.with_name(f".{dest.name}.{os.getpid()}.tmp.exr")
+    try:
+        write_encoded(tmp, result)
+        os.replace(tmp, dest)
+    finally:
+        if tmp.exists():
+            tmp.unlink()

@@ -1,0 +1,87 @@
+"""Image output with OpenImageIO: ``.png`` / ``.tif`` / ``.jpg`` as 8-bit sRGB, ``.exr`` as linear float.
+
+Arrays are ``(H, W, C) float32``, row 0 the **top** of the image (as files store it), linear RGB.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+import OpenImageIO as oiio
+
+LINEAR_SUFFIXES = (".exr", ".hdr")
+DISPLAY_SUFFIXES = (".png", ".tif", ".tiff", ".jpg", ".jpeg")
+
+
+def linear_to_srgb(x: np.ndarray) -> np.ndarray:
+    """IEC 61966-2-1 transfer function, input clipped to [0, 1]."""
+    x = np.clip(x, 0.0, 1.0)
+    return np.where(x <= 0.0031308, 12.92 * x, 1.055 * np.power(x, 1 / 2.4) - 0.055)
+
+
+def srgb_to_linear(x: np.ndarray) -> np.ndarray:
+    x = np.asarray(x, dtype=np.float64)
+    return np.where(x <= 0.04045, x / 12.92, ((x + 0.055) / 1.055) ** 2.4)
+
+
+def _write(path: Path, pixels: np.ndarray, channel_names: Sequence[str] | None, fmt: str,
+           attributes: dict[str, object] | None = None, format_name: str | None = None) -> None:
+    h, w, c = pixels.shape
+    out = oiio.ImageOutput.create(format_name or str(path))
+    if out is None:
+        raise OSError(f"{path}: OpenImageIO cannot write this format ({oiio.geterror()})")
+    spec = oiio.ImageSpec(w, h, c, fmt)
+    if channel_names is not None:
+        spec.channelnames = tuple(channel_names)
+    for key, value in (attributes or {}).items():
+        spec.attribute(key, value)
+    if not out.open(str(path), spec):
+        raise OSError(f"{path}: cannot write ({out.geterror()})")
+    ok = out.write_image(np.ascontiguousarray(pixels))
+    out.close()
+    if not ok:
+        raise OSError(f"{path}: write failed ({out.geterror()})")
+
+
+def write_image(path: str | Path, rgb: np.ndarray, format_suffix: str | None = None,
+                attributes: dict[str, object] | None = None) -> None:
+    """Write ``rgb`` ``(H, W, 3|4) float32`` linear: sRGB 8-bit for display formats, float for EXR.
+
+    ``format_suffix`` overrides the format chosen from ``path``'s suffix (for temporary names).
+    """
+    path = Path(path)
+    suffix = (format_suffix or path.suffix).lower()
+    if suffix in LINEAR_SUFFIXES:
+        _write(path, rgb.astype(np.float32), None, "float", attributes, format_name=suffix.lstrip("."))
+    elif suffix in DISPLAY_SUFFIXES:
+        pix = rgb.astype(np.float64)
+        pix[..., :3] = linear_to_srgb(pix[..., :3])
+        pix = np.clip(pix, 0.0, 1.0)
+        _write(path, np.round(pix * 255.0).astype(np.uint8), None, "uint8", attributes,
+               format_name=suffix.lstrip("."))
+    else:
+        raise OSError(f"{path}: unknown image format (use .png, .tif, .jpg or .exr)")
+
+
+def write_channels(path: str | Path, pixels: np.ndarray, channel_names: Sequence[str],
+                   attributes: dict[str, object] | None = None) -> None:
+    """Write an AOV buffer ``(H, W, C) float32`` as EXR with the given channel names."""
+    _write(Path(path), pixels.astype(np.float32), channel_names, "float", attributes, format_name="exr")
+
+
+def read_image(path: str | Path) -> tuple[np.ndarray, list[str]]:
+    """Read any image as ``(H, W, C) float32`` (OIIO converts; 8-bit becomes [0, 1], not linearized)."""
+    inp = oiio.ImageInput.open(str(path))
+    if inp is None:
+        raise OSError(f"{path}: cannot read ({oiio.geterror()})")
+    try:
+        spec = inp.spec()
+        pixels = inp.read_image(0, 0, 0, spec.nchannels, "float")
+        names = list(spec.channelnames)
+    finally:
+        inp.close()
+    if pixels is None:
+        raise OSError(f"{path}: cannot read pixels")
+    return np.asarray(pixels, dtype=np.float32).reshape(spec.height, spec.width, spec.nchannels), names

@@ -1,0 +1,195 @@
+"""Draw a mesh (and its path-based detail) into a float framebuffer and read it back.
+
+:class:`Renderer` owns the GL objects for one mesh and one detail scene; :meth:`Renderer.render` draws
+one frame for a camera and light and returns :class:`Frame` (colour and AOV buffers, top row first).
+"""
+
+from __future__ import annotations
+
+import statistics
+import time
+from dataclasses import dataclass, field
+
+import moderngl
+import numpy as np
+
+from .camera import Camera, direction
+from .context import get_context, gl_renderer
+from .detail import Detail, variant_defines
+from .mesh import VERTEX_ATTRIBUTES, VERTEX_FORMAT, Material, MeshData
+from .program import build_program
+
+_COMPONENTS = dict(zip(VERTEX_ATTRIBUTES, (int(f[0]) for f in VERTEX_FORMAT.split()), strict=True))
+
+
+@dataclass
+class RenderOptions:
+    """What to draw: ``shadows`` (section 5.6), ``curved`` (curvature tracking), ``generic`` (all-on
+    variant), ``background`` linear RGB, light colour and ambient term."""
+
+    shadows: bool = True
+    curved: bool | None = None  # None: from the mesh (any vertex curvature)
+    generic: bool = False
+    aa: bool = False
+    background: tuple[float, float, float] = (0.02, 0.02, 0.025)
+    light_color: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    ambient: tuple[float, float, float] = (0.08, 0.08, 0.08)
+
+
+@dataclass
+class Frame:
+    """One rendered frame; every array ``(H, W, 4) float32``, row 0 at the top.
+
+    ``color``: linear RGB + coverage alpha. ``hit``: (hit height h in texture units, eye distance in
+    world units, feature id (−1 base surface, −2 background), coverage). ``normal``: world shading
+    normal. ``tnormal``: texture-space ``(u, v, h)`` facet normal.
+    """
+
+    color: np.ndarray
+    hit: np.ndarray
+    normal: np.ndarray
+    tnormal: np.ndarray
+
+
+@dataclass
+class Timing:
+    frames: int
+    warmup: int
+    ms_per_frame: float
+    ms_all: list[float] = field(default_factory=list)
+
+
+class Renderer:
+    """GL state for one mesh + detail. ``size`` ``(w, h)`` pixels."""
+
+    def __init__(
+        self,
+        mesh: MeshData,
+        size: tuple[int, int],
+        detail: Detail | None = None,
+        options: RenderOptions | None = None,
+        ctx: moderngl.Context | None = None,
+    ) -> None:
+        self.ctx = ctx or get_context()
+        self.mesh = mesh
+        self.size = size
+        self.detail = detail
+        self.options = options or RenderOptions()
+        curved = self.options.curved
+        if curved is None:
+            curved = bool(np.abs(mesh.curvature).max() > 1e-6) if len(mesh.curvature) else False
+        self.defines = variant_defines(detail, shadows=self.options.shadows, curved=curved,
+                                       aa=self.options.aa, generic=self.options.generic)
+        self.program = build_program(self.ctx, "surface.glsl", "surface.glsl", self.defines)
+        self._vbo = self.ctx.buffer(mesh.interleaved().tobytes())
+        self._ibo = self.ctx.buffer(mesh.faces.astype(np.uint32).tobytes())
+        parts, names = [], []
+        for name in VERTEX_ATTRIBUTES:
+            n = _COMPONENTS[name]
+            if name in self.program:
+                parts.append(f"{n}f")
+                names.append(name)
+            else:
+                parts.append(f"{n}x4")
+        self.vao = self.ctx.vertex_array(self.program, [(self._vbo, " ".join(parts), *names)],
+                                         index_buffer=self._ibo, index_element_size=4)
+        w, h = size
+        self._targets = [self.ctx.texture((w, h), 4, dtype="f4") for _ in range(4)]
+        self._depth = self.ctx.depth_renderbuffer((w, h))
+        self.fbo = self.ctx.framebuffer(color_attachments=self._targets, depth_attachment=self._depth)
+        self._textures: list[moderngl.Texture] = []
+        if detail is not None:
+            self._textures = detail.upload(self.ctx, self.program)
+        base = detail.base_material if detail is not None and detail.base_material else None
+        self.base_material = base or mesh.material or Material()
+
+    # -- uniforms ----------------------------------------------------------------------------------
+
+    def _set(self, name: str, value: object) -> None:
+        if name in self.program:
+            self.program[name].value = value
+
+    def set_scene(self, camera: Camera, light: tuple[float, float]) -> None:
+        vp = camera.view_projection.astype(np.float32)
+        self.program["u_view_projection"].write(vp.T.copy().tobytes())
+        self._set("u_eye", tuple(float(x) for x in camera.eye))
+        self._set("u_light_dir", tuple(float(x) for x in direction(*light)))
+        self._set("u_light_color", self.options.light_color)
+        self._set("u_ambient", self.options.ambient)
+        m = self.base_material
+        self._set("u_base_diffuse", tuple(m.diffuse))
+        self._set("u_base_specular", tuple(m.specular))
+        self._set("u_base_shininess", float(m.shininess))
+        if self.detail is not None:
+            self.detail.set_uniforms(self._set)
+
+    # -- drawing -----------------------------------------------------------------------------------
+
+    def draw(self) -> None:
+        self.fbo.use()
+        self.ctx.enable(moderngl.DEPTH_TEST)
+        self.ctx.disable(moderngl.CULL_FACE)
+        bg = self.options.background
+        self.fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
+        for k, tex in enumerate(self._textures):
+            tex.use(location=k)
+        self.vao.render(moderngl.TRIANGLES)
+        self._bg = bg
+
+    def read(self) -> Frame:
+        w, h = self.size
+        arrays = []
+        for k in range(4):
+            raw = self.fbo.read(attachment=k, components=4, dtype="f4")
+            arrays.append(np.frombuffer(raw, dtype=np.float32).reshape(h, w, 4)[::-1].copy())
+        color, hit, normal, tnormal = arrays
+        empty = hit[..., 3] <= 0.0
+        color[empty, :3] = self.options.background
+        color[..., 3] = np.where(empty, 0.0, 1.0)
+        hit[empty] = (0.0, 0.0, -2.0, 0.0)
+        return Frame(color, hit, normal, tnormal)
+
+    def render(self, camera: Camera, light: tuple[float, float]) -> Frame:
+        self.set_scene(camera, light)
+        self.draw()
+        return self.read()
+
+    def time(self, camera: Camera, light: tuple[float, float], frames: int = 7, warmup: int = 2) -> Timing:
+        """Median ms per frame over ``frames`` draws after ``warmup`` draws, ``ctx.finish()`` around each."""
+        self.set_scene(camera, light)
+        for _ in range(warmup):
+            self.draw()
+            self.ctx.finish()
+        samples = []
+        for _ in range(max(frames, 1)):
+            self.ctx.finish()
+            t0 = time.perf_counter()
+            self.draw()
+            self.ctx.finish()
+            samples.append((time.perf_counter() - t0) * 1e3)
+        return Timing(frames=len(samples), warmup=warmup, ms_per_frame=statistics.median(samples),
+                      ms_all=samples)
+
+    @property
+    def gl_renderer(self) -> str:
+        return gl_renderer(self.ctx)
+
+    def release(self) -> None:
+        # moderngl rebinds the previously bound framebuffer when it creates one: never leave a released
+        # framebuffer bound (a standalone context has no default framebuffer to fall back to)
+        _parking_framebuffer(self.ctx).use()
+        for obj in (*self._textures, *self._targets, self._depth, self.fbo, self.vao, self._vbo,
+                    self._ibo, self.program):
+            obj.release()
+
+
+_PARKING: dict[int, moderngl.Framebuffer] = {}
+
+
+def _parking_framebuffer(ctx: moderngl.Context) -> moderngl.Framebuffer:
+    """A 1×1 framebuffer per context to bind while other framebuffers are released."""
+    fbo = _PARKING.get(id(ctx))
+    if fbo is None:
+        fbo = ctx.framebuffer(color_attachments=[ctx.renderbuffer((1, 1))])
+        _PARKING[id(ctx)] = fbo
+    return fbo

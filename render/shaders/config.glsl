@@ -1,0 +1,40 @@
+// Every compile-time switch of the renderer, declared with its default. render/program.py injects
+// overrides right after #version; it refuses names not declared here (#ifndef NAME).
+//
+// HAS_*     what the encoded scene contains (from the encoder's capability metadata)
+// VARIANT_* runtime options (--aa, shadows, curved mesh)
+// CONFIG_*  sizes of fixed arrays and loop bounds
+
+#ifndef HAS_DETAIL
+#define HAS_DETAIL 0          // a grid + data texture is bound (0: base surface only)
+#endif
+#ifndef HAS_QUADRATIC
+#define HAS_QUADRATIC 1       // some element is a quadratic Bezier
+#endif
+#ifndef HAS_CSG
+#define HAS_CSG 1             // some cell lists several elements or a relation (Algorithm 3)
+#endif
+#ifndef HAS_PROTRUSION
+#define HAS_PROTRUSION 1      // some profile rises above the base (h_top > 0)
+#endif
+#ifndef HAS_PERTURBATION
+#define HAS_PERTURBATION 1    // some path has a perturbation
+#endif
+#ifndef VARIANT_AA
+#define VARIANT_AA 0          // approximate antialiasing (section 5.7)
+#endif
+#ifndef VARIANT_SHADOWS
+#define VARIANT_SHADOWS 1     // trace the visible point towards the light (section 5.6)
+#endif
+#ifndef VARIANT_CURVED
+#define VARIANT_CURVED 0      // track the mesh curvature along the ray ([20])
+#endif
+#ifndef CONFIG_MAX_HITS
+#define CONFIG_MAX_HITS 16    // most ray/profile intersections of one element (profile points + 1)
+#endif
+#ifndef CONFIG_MAX_LIST
+#define CONFIG_MAX_LIST 16    // longest cell list
+#endif
+#ifndef CONFIG_MAX_STEPS
+#define CONFIG_MAX_STEPS 4096 // bound on the cells one ray walks (a safety net, never reached normally)
+#endif

@@ -1,0 +1,86 @@
+#version 430 core
+// The surface program: one file, stages split by VERTEX_SHADER / FRAGMENT_SHADER (injected by
+// render/program.py). The mesh is drawn at h_top; the fragment stage finds the visible point of the
+// detail along the view ray in texture space (detail.glsl) or shades the base surface.
+#include "config.glsl"
+
+#if defined(VERTEX_SHADER)
+
+uniform mat4 u_view_projection;
+in vec3 in_position;
+in vec3 in_normal;
+in vec2 in_uv;
+in vec4 in_tangent;     // xyz unit tangent (dP/du direction), w handedness
+in vec2 in_uv_scale;    // world length of one texture unit along u, v
+in vec2 in_curvature;   // normal curvature along T, B (1 / world length)
+out vec3 v_position;
+out vec3 v_normal;
+out vec2 v_uv;
+out vec4 v_tangent;
+out vec2 v_uv_scale;
+out vec2 v_curvature;
+
+void main() {
+    v_position = in_position;
+    v_normal = in_normal;
+    v_uv = in_uv;
+    v_tangent = in_tangent;
+    v_uv_scale = in_uv_scale;
+    v_curvature = in_curvature;
+    gl_Position = u_view_projection * vec4(in_position, 1.0);
+}
+
+#elif defined(FRAGMENT_SHADER)
+
+#include "shading.glsl"
+
+uniform vec3 u_eye;             // world camera position
+uniform vec3 u_base_diffuse;    // base material (paths.json base_material, else the mesh's)
+uniform vec3 u_base_specular;
+uniform float u_base_shininess;
+
+in vec3 v_position;
+in vec3 v_normal;
+in vec2 v_uv;
+in vec4 v_tangent;
+in vec2 v_uv_scale;
+in vec2 v_curvature;
+
+layout(location = 0) out vec4 o_color;     // linear RGB, alpha 1
+layout(location = 1) out vec4 o_hit;       // (hit height h [texture units], eye distance [world], feature id, 1)
+layout(location = 2) out vec4 o_normal;    // world-space shading normal, 0
+layout(location = 3) out vec4 o_tnormal;   // texture-space (u, v, h) facet normal, 0
+
+Material base_material() {
+    return Material(u_base_diffuse, u_base_specular, u_base_shininess);
+}
+
+#if HAS_DETAIL
+#include "detail.glsl"
+#endif
+
+void main() {
+    vec3 n = normalize(v_normal);
+    if (!gl_FrontFacing) n = -n;   // two-sided: open meshes show their inside
+    vec3 t = normalize(v_tangent.xyz - n * dot(n, v_tangent.xyz));
+    vec3 b = cross(n, t) * (v_tangent.w < 0.0 ? -1.0 : 1.0);
+    if (!gl_FrontFacing) b = -b;
+    vec3 view = normalize(u_eye - v_position);
+    vec3 l = normalize(u_light_dir);
+#if HAS_DETAIL
+    DetailHit hit = detail_shade(v_uv, v_position, t, b, n, view, l);
+    if (hit.discard_fragment) discard;
+    o_color = vec4(hit.color, 1.0);
+    o_hit = vec4(hit.height, distance(u_eye, hit.world), float(hit.feature), 1.0);
+    o_normal = vec4(hit.world_normal, 0.0);
+    o_tnormal = vec4(hit.texture_normal, 0.0);
+#else
+    float lit = dot(n, l) > 0.0 ? 1.0 : 0.0;
+    o_color = vec4(blinn_phong(base_material(), n, l, view, lit), 1.0);
+    o_hit = vec4(0.0, distance(u_eye, v_position), -1.0, 1.0);
+    o_normal = vec4(n, 0.0);
+    o_tnormal = vec4(0.0, 0.0, 1.0, 0.0);
+#endif
+}
+
+#endif

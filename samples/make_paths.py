@@ -1,0 +1,157 @@
+"""Regenerate the paths.json samples: ``python samples/make_paths.py`` (writes next to this file).
+
+Each scene exercises a special geometry of the paper (§5.3–5.5, Figures 7–8):
+bricks (T junctions), crossing (X), square (corners and isolated ends), one-sided (a closed square with a
+one-sided profile), curve (a curved groove with a sinusoidal profile variation), letters (protrusions
+with a groove cut through them), cracks (tapering perturbations).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+HEADER = {"format": "path-detail/paths", "version": 1}
+
+
+def line(u, v):
+    return {"kind": "line", "to": [round(u, 6), round(v, 6)]}
+
+
+def quad(cu, cv, u, v):
+    return {"kind": "quad", "ctrl": [round(cu, 6), round(cv, 6)], "to": [round(u, 6), round(v, 6)]}
+
+
+def v_groove(w, d):
+    return {"points": [[-w, 0.0], [0.0, -d], [w, 0.0]]}
+
+
+def joint(w, d):
+    return {"points": [[-w, 0.0], [-0.6 * w, -d], [0.6 * w, -d], [w, 0.0]]}
+
+
+def bricks():
+    rows, cols, w = 6, 3, 0.012
+    paths = []
+    for r in range(rows + 1):
+        v = r / rows
+        if 0 < r < rows:
+            paths.append({"start": [0.0, v], "segments": [line(1.0, v)], "profile": "joint", "caps": "none"})
+    for r in range(rows):
+        v0, v1 = r / rows, (r + 1) / rows
+        shift = 0.5 / cols if r % 2 else 0.0
+        for c in range(cols):
+            u = c / cols + shift
+            if u <= 0.0 or u >= 1.0:
+                continue
+            segs = [line(u, v1)]
+            paths.append({"start": [u, v0], "segments": segs, "profile": "joint",
+                          "caps": "none" if r in (0, rows - 1) else "both"})
+    # the outer rows' vertical joints run to the tile edge there (open ends on the border)
+    for p in paths:
+        if p["start"][1] == 0.0 or p["segments"][0]["to"][1] == 1.0:
+            p["caps"] = "none"
+    return {**HEADER, "base_material": {"diffuse": [0.62, 0.33, 0.24], "specular": [0.05, 0.05, 0.05],
+                                        "shininess": 8},
+            "materials": {"mortar": {"diffuse": [0.7, 0.68, 0.62], "specular": [0.02, 0.02, 0.02],
+                                     "shininess": 4}},
+            "profiles": {"joint": joint(w, 0.008)},
+            "paths": [{**p, "material": "mortar"} for p in paths]}
+
+
+def crossing():
+    return {**HEADER,
+            "profiles": {"v": v_groove(0.02, 0.015), "u": {"points": [[-0.015, 0.0], [-0.01, -0.008],
+                                                                      [0.0, -0.011], [0.01, -0.008],
+                                                                      [0.015, 0.0]]}},
+            "paths": [
+                {"start": [0.1, 0.1], "segments": [line(0.9, 0.9)], "profile": "v"},
+                {"start": [0.1, 0.9], "segments": [line(0.9, 0.1)], "profile": "v"},
+                {"start": [0.05, 0.5], "segments": [line(0.95, 0.5)], "profile": "u", "width": 0.8},
+            ]}
+
+
+def square():
+    a, b = 0.25, 0.75
+    return {**HEADER, "profiles": {"v": v_groove(0.025, 0.02)},
+            "materials": {"steel": {"diffuse": [0.45, 0.47, 0.5], "specular": [0.5, 0.5, 0.5], "shininess": 48}},
+            "paths": [{"start": [a, 0.35], "segments": [line(a, a), line(b, a), line(b, b), line(0.4, b)],
+                       "profile": "v", "material": "steel"},
+                      {"start": [0.45, 0.45], "segments": [line(0.55, 0.45), line(0.48, 0.6)],
+                       "profile": "v", "width": 0.5, "depth": 0.5}]}
+
+
+def one_sided():
+    a, b, w, d = 0.2, 0.8, 0.12, 0.02
+    # offsets >= 0 are to the left: a counter-clockwise square lowers its inside
+    return {**HEADER, "profiles": {"step": {"points": [[0.0, 0.0], [0.0, -d], [w, -d], [w + 0.03, 0.0]]}},
+            "paths": [{"start": [a, a], "segments": [line(b, a), line(b, b), line(a, b)], "closed": True,
+                       "profile": "step"}]}
+
+
+def curve():
+    return {**HEADER, "profiles": {"v": v_groove(0.02, 0.014)},
+            "paths": [{"start": [0.1, 0.3],
+                       "segments": [quad(0.3, 0.9, 0.5, 0.5), quad(0.7, 0.1, 0.9, 0.7)],
+                       "profile": "v",
+                       "perturbation": {"kind": "sine", "amplitude": 0.4, "period": 0.12}}]}
+
+
+def letters():
+    h, w = 0.01, 0.018
+    stroke = {"points": [[-w, 0.0], [-w, h], [w, h], [w, 0.0]]}
+    paths = [
+        # P
+        {"start": [0.2, 0.25], "segments": [line(0.2, 0.75), line(0.32, 0.75), quad(0.45, 0.75, 0.45, 0.625),
+                                             quad(0.45, 0.5, 0.32, 0.5), line(0.2, 0.5)], "profile": "stroke"},
+        # D
+        {"start": [0.58, 0.25], "segments": [line(0.58, 0.75), quad(0.86, 0.75, 0.86, 0.5),
+                                              quad(0.86, 0.25, 0.58, 0.25)], "profile": "stroke",
+         "closed": True},
+        # a groove cut through both letters
+        {"start": [0.05, 0.4], "segments": [line(0.95, 0.4)], "profile": "cut"},
+    ]
+    return {**HEADER, "profiles": {"stroke": stroke, "cut": v_groove(0.012, 0.012)},
+            "materials": {"gold": {"diffuse": [0.75, 0.55, 0.2], "specular": [0.8, 0.7, 0.4], "shininess": 64}},
+            "paths": [{**p, "material": "gold"} if p["profile"] == "stroke" else p for p in paths]}
+
+
+def cracks():
+    paths = []
+    pts = [(0.15, 0.8), (0.3, 0.65), (0.38, 0.62), (0.55, 0.45), (0.7, 0.4), (0.85, 0.2)]
+    paths.append({"start": list(pts[0]), "segments": [line(*p) for p in pts[1:]], "profile": "crack",
+                  "perturbation": {"kind": "taper", "start": 1.0, "end": 0.0}})
+    branch = [(0.55, 0.45), (0.6, 0.6), (0.72, 0.7)]
+    paths.append({"start": list(branch[0]), "segments": [line(*p) for p in branch[1:]], "profile": "crack",
+                  "width": 0.7, "perturbation": {"kind": "taper", "start": 1.0, "end": 0.0}})
+    ang = [(0.2 + 0.05 * math.cos(t), 0.25 + 0.05 * math.sin(t)) for t in (0.0, 1.0, 2.0)]
+    paths.append({"start": list(ang[0]), "segments": [line(*p) for p in ang[1:]], "profile": "crack",
+                  "width": 0.5, "perturbation": {"kind": "sampled", "values": [0.2, 1.0, 0.6, 0.0]}})
+    return {**HEADER, "profiles": {"crack": {"points": [[-0.012, 0.0], [-0.002, -0.02], [0.003, -0.018],
+                                                         [0.012, 0.0]]}},
+            "paths": paths}
+
+
+SCENES = {"bricks": bricks, "crossing": crossing, "square": square, "one-sided": one_sided,
+          "curve": curve, "letters": letters, "cracks": cracks}
+
+
+def _rounded(x):
+    if isinstance(x, float):
+        return round(x, 6)
+    if isinstance(x, list):
+        return [_rounded(v) for v in x]
+    if isinstance(x, dict):
+        return {k: _rounded(v) for k, v in x.items()}
+    return x
+
+
+def main() -> None:
+    for name, fn in SCENES.items():
+        (HERE / f"{name}.paths.json").write_text(json.dumps(_rounded(fn()), indent=1) + "\n")
+
+
+if __name__ == "__main__":
+    main()

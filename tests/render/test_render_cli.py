@@ -1,0 +1,79 @@
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import typer
+from path_detail.cli import render_cmd
+from path_detail.render.image import read_image
+from typer.testing import CliRunner
+
+SAMPLES = Path(__file__).resolve().parents[2] / "samples"
+
+
+def _app():
+    app = typer.Typer()
+    render_cmd.register(app)
+
+    @app.command()
+    def _other() -> None:  # a second command keeps "render" as a sub-command
+        pass
+
+    return app
+
+
+def _run(*args):
+    return CliRunner().invoke(_app(), ["render", *map(str, args)])
+
+
+def test_render_png_exr_aovs_and_report(tmp_path):
+    out = tmp_path / "plane.png"
+    rep = tmp_path / "r.json"
+    res = _run(SAMPLES / "plane.obj", "-o", out, "--size", "40x32", "--aov", "depth,normal,feature",
+               "--report", rep, "--frames", "3", "--no-detail")
+    assert res.exit_code == 0, res.output
+    img, _ = read_image(out)
+    assert img.shape == (32, 40, 3)
+    report = json.loads(rep.read_text())
+    for key in ("width", "height", "frames", "ms_per_frame", "defines", "gl_renderer"):
+        assert key in report
+    assert report["width"] == 40 and report["height"] == 32 and report["frames"] == 3
+    assert report["defines"]["HAS_DETAIL"] == 0
+    depth, names = read_image(tmp_path / "plane.depth.exr")
+    assert sorted(names) == ["A", "Z", "h"] and depth.shape == (32, 40, 3)  # EXR sorts channels
+    h = depth[..., names.index("h")]
+    alpha = depth[..., names.index("A")]
+    assert np.all(h[alpha > 0] == 0.0)  # the base surface, no detail
+    feature, names = read_image(tmp_path / "plane.feature.exr")
+    assert names == ["id"] and set(np.unique(feature)) <= {-2.0, -1.0}
+    normal, names = read_image(tmp_path / "plane.normal.exr")
+    assert len(names) == 6
+    exr = tmp_path / "plane.exr"
+    assert _run(SAMPLES / "plane.obj", "-o", exr, "--size", "16x16", "--no-detail").exit_code == 0
+    lin, names = read_image(exr)
+    assert lin.shape == (16, 16, 4) and names[:4] == ["R", "G", "B", "A"]
+    assert not list(tmp_path.glob(".*"))  # no temporary files left
+
+
+def test_xatlas_summary(tmp_path):
+    res = _run(SAMPLES / "blob_nouv.obj", "-o", tmp_path / "b.png", "--size", "16x16")
+    assert res.exit_code == 0, res.output
+    assert "xatlas" in res.output and "charts" in res.output
+
+
+def test_bad_input_exits_2_with_one_line(tmp_path):
+    cases = [
+        (tmp_path / "missing.obj", "-o", tmp_path / "x.png"),
+        (SAMPLES / "plane.obj", "--view", "10", "-o", tmp_path / "x.png"),
+        (SAMPLES / "plane.obj", "--size", "0x3", "-o", tmp_path / "x.png"),
+        (SAMPLES / "plane.obj", "--aov", "albedo", "-o", tmp_path / "x.png"),
+        (SAMPLES / "plane.obj", "-o", tmp_path / "x.bmpx"),
+        (SAMPLES / "plane.obj", "--detail", tmp_path / "nothing.exr", "-o", tmp_path / "x.png"),
+    ]
+    for args in cases:
+        res = _run(*args)
+        assert res.exit_code == 2, (args, res.output)
+        assert "Traceback" not in res.output
+        assert "error" in res.output
+    assert not (tmp_path / "x.png").exists()

@@ -1,0 +1,322 @@
+"""Step 2a: the skeleton of a feature mask as a graph of ends, junctions and pixel chains.
+
+The mask is thinned (:func:`skimage.morphology.skeletonize`); skeleton pixels with other than two
+neighbours are node pixels, and 8-connected node pixels form one node. Pixel chains between nodes are the
+edges. The graph is then cleaned, in this order, until nothing changes:
+
+- spurs (an edge from an end to a junction) shorter than ``SPUR_FACTOR`` times the local half-width plus
+  2 px are removed -- the medial-axis whiskers at square ends and bends;
+- junction clusters are merged: an edge between two junctions shorter than the sum of their half-widths
+  is contracted to one node (an X crossing thins into two Y's joined by a short edge);
+- nodes left with two edges are dissolved (their edges joined);
+- isolated chains shorter than ``min_length`` are dropped (specks of noise).
+
+Short gaps are bridged: two ends within ``GAP_FACTOR`` half-widths (at least ``GAP_MIN_PX``) whose
+directions point at each other (within ``GAP_ANGLE_DEG``) are joined.
+
+Coordinates: pixel chains are ``(n, 2) int`` arrays of ``[row, col]``; node positions are ``(x, y)``
+floats in pixels with ``x = col + 0.5``, ``y = row + 0.5`` (y down).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy import ndimage
+from skimage.morphology import skeletonize
+
+SPUR_FACTOR = 1.6
+GAP_FACTOR = 3.0
+GAP_MIN_PX = 4.0
+GAP_ANGLE_DEG = 35.0
+
+_OFFS = [(-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1)]
+
+
+@dataclass
+class Node:
+    id: int
+    pixels: list[tuple[int, int]]
+    #: (x, y) px; for junctions refined later by the centreline step
+    xy: np.ndarray = field(default_factory=lambda: np.zeros(2))
+
+    def centroid(self) -> np.ndarray:
+        p = np.asarray(self.pixels, dtype=float)
+        return np.array([p[:, 1].mean() + 0.5, p[:, 0].mean() + 0.5])
+
+
+@dataclass
+class Edge:
+    id: int
+    a: int
+    b: int
+    #: interior pixels from node ``a`` to node ``b`` (``[row, col]``), node pixels excluded
+    pixels: np.ndarray
+
+    def length(self) -> float:
+        if len(self.pixels) < 2:
+            return float(len(self.pixels))
+        return float(np.linalg.norm(np.diff(self.pixels, axis=0), axis=1).sum()) + 1.0
+
+
+@dataclass
+class Graph:
+    """Nodes and edges of a skeleton; ``half_width`` is the mask's distance transform ``(H, W) float32``."""
+
+    nodes: dict[int, Node]
+    edges: dict[int, Edge]
+    half_width: np.ndarray
+    _next: int = 0
+
+    def new_id(self) -> int:
+        self._next += 1
+        return self._next
+
+    def incident(self, n: int) -> list[int]:
+        return [e.id for e in self.edges.values() if e.a == n or e.b == n]
+
+    def degree(self, n: int) -> int:
+        return sum((e.a == n) + (e.b == n) for e in self.edges.values())
+
+    def kind(self, n: int) -> str:
+        d = self.degree(n)
+        return "end" if d == 1 else ("junction" if d >= 3 else ("loop" if d == 2 else "isolated"))
+
+    def node_half_width(self, n: int) -> float:
+        hw = self.half_width
+        return float(max(hw[r, c] for r, c in self.nodes[n].pixels))
+
+    def edge_chain(self, eid: int, start: int) -> np.ndarray:
+        """The edge's interior pixels ordered away from node ``start``."""
+        e = self.edges[eid]
+        return e.pixels if e.a == start else e.pixels[::-1]
+
+
+def skeleton_graph(mask: np.ndarray, min_length: float = 6.0) -> Graph:
+    """Thin ``mask`` ``(H, W) bool`` and build the cleaned graph (see the module docstring)."""
+    mask = np.asarray(mask, dtype=bool)
+    half = ndimage.distance_transform_edt(mask).astype(np.float32)
+    skel = skeletonize(mask)
+    g = _trace(skel, half)
+    clean(g, min_length)
+    bridge_gaps(g)
+    clean(g, min_length)
+    for n in g.nodes.values():
+        n.xy = n.centroid()
+    return g
+
+
+def _trace(skel: np.ndarray, half: np.ndarray) -> Graph:
+    h, w = skel.shape
+    pad = np.pad(skel, 1)
+    nb = sum(pad[1 + dr : 1 + dr + h, 1 + dc : 1 + dc + w].astype(np.int8) for dr, dc in _OFFS)
+    node_px = skel & (nb != 2)
+    lab, n_lab = ndimage.label(node_px, structure=np.ones((3, 3), bool))
+    g = Graph({}, {}, half)
+    ids = {}
+    objs = ndimage.find_objects(lab)
+    for k, sl in enumerate(objs, start=1):
+        if sl is None:
+            continue
+        rr, cc = np.nonzero(lab[sl] == k)
+        nid = g.new_id()
+        ids[k] = nid
+        g.nodes[nid] = Node(nid, list(zip((rr + sl[0].start).tolist(), (cc + sl[1].start).tolist(), strict=True)))
+    visited = np.zeros_like(skel, dtype=bool)
+
+    def neighbours(r: int, c: int) -> list[tuple[int, int]]:
+        return [(r + dr, c + dc) for dr, dc in _OFFS
+                if 0 <= r + dr < h and 0 <= c + dc < w and skel[r + dr, c + dc]]
+
+    def walk(start_node: int, first: tuple[int, int], prev: tuple[int, int]) -> None:
+        chain = [first]
+        visited[first] = True
+        cur = first
+        end_node = None
+        while True:
+            cand = [q for q in neighbours(*cur) if q != prev and q not in chain[-3:]]
+            hit = [q for q in cand if lab[q]]
+            if hit and (len(chain) > 1 or ids[lab[hit[0]]] != start_node or len(hit) > 1):
+                # prefer a node other than the one we came from on the very first step
+                pick = next((q for q in hit if ids[lab[q]] != start_node), hit[0])
+                end_node = ids[lab[pick]]
+                break
+            free = [q for q in cand if not lab[q] and not visited[q]]
+            if not free:
+                break
+            prev, cur = cur, free[0]
+            visited[cur] = True
+            chain.append(cur)
+        if end_node is None:  # dead end inside a chain (should not happen on a thin skeleton): make an end
+            nid = g.new_id()
+            last = chain.pop()
+            g.nodes[nid] = Node(nid, [last])
+            end_node = nid
+            if not chain:
+                eid = g.new_id()
+                g.edges[eid] = Edge(eid, start_node, end_node, np.zeros((0, 2), int))
+                return
+        eid = g.new_id()
+        g.edges[eid] = Edge(eid, start_node, end_node, np.asarray(chain, dtype=int).reshape(-1, 2))
+
+    for k, nid in list(ids.items()):
+        for r, c in g.nodes[nid].pixels:
+            for q in neighbours(r, c):
+                if not lab[q] and not visited[q]:
+                    walk(nid, q, (r, c))
+    # pure cycles: no node pixel at all
+    rest = skel & ~visited & ~node_px
+    while rest.any():
+        r, c = map(int, np.argwhere(rest)[0])
+        nid = g.new_id()
+        g.nodes[nid] = Node(nid, [(r, c)])
+        visited[r, c] = True
+        lab[r, c] = -1
+        ids[-1] = nid
+        nb2 = [q for q in neighbours(r, c) if not visited[q]]
+        if nb2:
+            walk(nid, nb2[0], (r, c))
+        lab[r, c] = 0
+        rest = skel & ~visited & ~node_px
+    return g
+
+
+def clean(g: Graph, min_length: float) -> None:
+    """Prune spurs, merge junction clusters, dissolve degree-2 nodes, drop short isolated chains."""
+    changed = True
+    while changed:
+        changed = False
+        deg = _degrees(g)
+        # spurs
+        for e in sorted(g.edges.values(), key=lambda e: e.length()):
+            if e.id not in g.edges:
+                continue
+            da, db = deg.get(e.a, 0), deg.get(e.b, 0)
+            if {da, db} & {1} and max(da, db) >= 3 and e.a != e.b:
+                junction = e.a if da >= 3 else e.b
+                if e.length() < SPUR_FACTOR * g.node_half_width(junction) + 2.0:
+                    end = e.b if junction == e.a else e.a
+                    del g.edges[e.id]
+                    del g.nodes[end]
+                    deg[junction] -= 1
+                    changed = True
+        # junction clusters
+        deg = _degrees(g)
+        for e in sorted(g.edges.values(), key=lambda e: e.length()):
+            if e.id not in g.edges or e.a == e.b:
+                continue
+            if deg.get(e.a, 0) >= 3 and deg.get(e.b, 0) >= 3:
+                if e.length() < g.node_half_width(e.a) + g.node_half_width(e.b):
+                    _contract(g, e)
+                    deg = _degrees(g)
+                    changed = True
+        # degree-2 nodes
+        for nid in list(g.nodes):
+            inc = g.incident(nid)
+            if len(inc) == 2 and inc[0] != inc[1]:
+                _dissolve(g, nid, inc)
+                changed = True
+        # short isolated chains and lone nodes
+        deg = _degrees(g)
+        for e in list(g.edges.values()):
+            if deg.get(e.a, 0) == 1 and deg.get(e.b, 0) == 1 and e.length() < min_length:
+                del g.edges[e.id]
+                changed = True
+            elif e.a == e.b and deg.get(e.a, 0) == 2 and e.length() < min_length:
+                del g.edges[e.id]
+                changed = True
+        deg = _degrees(g)
+        for nid in list(g.nodes):
+            if deg.get(nid, 0) == 0:
+                del g.nodes[nid]
+
+
+def _degrees(g: Graph) -> dict[int, int]:
+    deg: dict[int, int] = {}
+    for e in g.edges.values():
+        deg[e.a] = deg.get(e.a, 0) + 1
+        deg[e.b] = deg.get(e.b, 0) + 1
+    return deg
+
+
+def _contract(g: Graph, e: Edge) -> None:
+    keep, gone = e.a, e.b
+    g.nodes[keep].pixels += g.nodes[gone].pixels + [tuple(map(int, p)) for p in e.pixels]
+    del g.edges[e.id]
+    for f in g.edges.values():
+        if f.a == gone:
+            f.a = keep
+        if f.b == gone:
+            f.b = keep
+    del g.nodes[gone]
+
+
+def _dissolve(g: Graph, nid: int, inc: list[int]) -> None:
+    e1, e2 = g.edges[inc[0]], g.edges[inc[1]]
+    p1 = e1.pixels if e1.b == nid else e1.pixels[::-1]  # toward the node
+    a = e1.a if e1.b == nid else e1.b
+    p2 = e2.pixels if e2.a == nid else e2.pixels[::-1]  # away from the node
+    b = e2.b if e2.a == nid else e2.a
+    npx = np.asarray(g.nodes[nid].pixels, dtype=int).reshape(-1, 2)
+    if len(p1):
+        order = np.argsort(np.linalg.norm(npx - p1[-1], axis=1))
+        npx = npx[order]
+    chain = np.concatenate([p1, npx, p2]) if len(p1) or len(p2) else npx
+    del g.edges[e1.id], g.edges[e2.id], g.nodes[nid]
+    eid = g.new_id()
+    g.edges[eid] = Edge(eid, a, b, chain)
+
+
+def end_direction(g: Graph, nid: int, reach: float = 6.0) -> np.ndarray:
+    """Unit (x, y) direction in which an end node's chain leaves the feature (outward)."""
+    eid = g.incident(nid)[0]
+    chain = g.edge_chain(eid, nid)
+    node = np.asarray(g.nodes[nid].pixels, float).mean(axis=0)
+    k = min(len(chain) - 1, max(1, int(reach)))
+    if k < 0:
+        return np.zeros(2)
+    inner = chain[k].astype(float)
+    d = node - inner  # (row, col)
+    v = np.array([d[1], d[0]])
+    n = np.linalg.norm(v)
+    return v / n if n > 0 else v
+
+
+def bridge_gaps(g: Graph) -> int:
+    """Join pairs of ends that face each other across a short gap; returns how many were joined."""
+    deg = _degrees(g)
+    ends = [n for n in g.nodes if deg.get(n, 0) == 1]
+    if len(ends) < 2:
+        return 0
+    pos = {n: g.nodes[n].centroid() for n in ends}
+    dirs = {n: end_direction(g, n) for n in ends}
+    cos_max = math.cos(math.radians(GAP_ANGLE_DEG))
+    pairs = []
+    for i, a in enumerate(ends):
+        for b in ends[i + 1 :]:
+            if g.incident(a)[0] == g.incident(b)[0]:
+                continue
+            d = pos[b] - pos[a]
+            dist = float(np.linalg.norm(d))
+            lim = max(GAP_MIN_PX, GAP_FACTOR * max(g.node_half_width(a), g.node_half_width(b), 1.0))
+            if dist == 0 or dist > lim:
+                continue
+            u = d / dist
+            if dirs[a] @ u >= cos_max and dirs[b] @ (-u) >= cos_max:
+                pairs.append((dist, a, b))
+    used: set[int] = set()
+    joined = 0
+    for _, a, b in sorted(pairs):
+        if a in used or b in used:
+            continue
+        used |= {a, b}
+        pa = np.asarray(g.nodes[a].pixels, float).mean(axis=0)
+        pb = np.asarray(g.nodes[b].pixels, float).mean(axis=0)
+        n = int(max(abs(pb - pa))) + 1
+        line = np.round(pa + np.linspace(0, 1, n + 1)[1:-1, None] * (pb - pa)).astype(int)
+        eid = g.new_id()
+        g.edges[eid] = Edge(eid, a, b, line.reshape(-1, 2))
+        joined += 1
+    return joined
