@@ -68,19 +68,39 @@ def _project_quad(p: np.ndarray, p0: np.ndarray, c: np.ndarray, p2: np.ndarray, 
 
 
 def fit_quad(p: np.ndarray, iterations: int = 5) -> tuple[np.ndarray, float]:
-    """Least-squares control point for a quadratic through ``p[0]`` and ``p[-1]``; returns (ctrl, max error)."""
+    """Control point of the quadratic through ``p[0]`` and ``p[-1]`` closest to ``p`` (orthogonal
+    distances); returns ``(ctrl, max distance)``.
+
+    Starts from the linear least-squares solution for chord-length parameters, then Gauss-Newton on the
+    tangent distances (each point's parameter re-projected on a dense sampling plus a Newton step)."""
     p0, p2 = p[0], p[-1]
     s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(p, axis=0), axis=1))])
     t = s / s[-1] if s[-1] > 0 else np.linspace(0, 1, len(p))
-    c = 0.5 * (p0 + p2)
+    bw = 2 * t * (1 - t)
+    den = float(bw @ bw)
+    if den < 1e-12:
+        return 0.5 * (p0 + p2), float("inf")
+    c = (bw @ (p - (1 - t)[:, None] ** 2 * p0 - (t**2)[:, None] * p2)) / den
+    grid = np.linspace(0.0, 1.0, 65)
+    gb = np.stack([(1 - grid) ** 2, 2 * grid * (1 - grid), grid**2], axis=1)
     for _ in range(iterations):
-        bw = 2 * t * (1 - t)
-        rhs = p - (1 - t)[:, None] ** 2 * p0 - (t**2)[:, None] * p2
-        den = float(bw @ bw)
-        if den < 1e-12:
+        curve = gb @ np.stack([p0, c, p2])
+        d2 = ((p[:, None, :] - curve[None, :, :]) ** 2).sum(axis=2)
+        t = _project_quad(p, p0, c, p2, grid[np.argmin(d2, axis=1)])
+        q = (1 - t)[:, None] ** 2 * p0 + (2 * t * (1 - t))[:, None] * c + (t**2)[:, None] * p2
+        tan = 2 * (1 - t)[:, None] * (c - p0) + 2 * t[:, None] * (p2 - c)
+        tan /= np.maximum(np.linalg.norm(tan, axis=1, keepdims=True), 1e-12)
+        nrm = np.stack([-tan[:, 1], tan[:, 0]], axis=1)
+        e = np.einsum("ij,ij->i", q - p, nrm)
+        jac = (2 * t * (1 - t))[:, None] * nrm
+        m = jac.T @ jac + 1e-9 * np.eye(2)
+        step = -np.linalg.solve(m, jac.T @ e)
+        c = c + step
+        if float(np.linalg.norm(step)) < 1e-4:
             break
-        c = (bw @ rhs) / den
-        t = _project_quad(p, p0, c, p2, t)
+    curve = gb @ np.stack([p0, c, p2])
+    d2 = ((p[:, None, :] - curve[None, :, :]) ** 2).sum(axis=2)
+    t = _project_quad(p, p0, c, p2, grid[np.argmin(d2, axis=1)])
     q = (1 - t)[:, None] ** 2 * p0 + (2 * t * (1 - t))[:, None] * c + (t**2)[:, None] * p2
     return c, float(np.max(np.linalg.norm(q - p, axis=1)))
 

@@ -1,4 +1,10 @@
-// Path-based detail (Bosch & Patow, section 5): placeholder until the walk lands — base plane only.
+// Path-based surface detail (Bosch & Patow, section 5): the grid walk of Algorithm 1, the cell
+// evaluation of Algorithms 2-3 (detail_csg.glsl), shadows (section 5.6) and curvature tracking.
+// Included by surface.glsl's fragment stage when HAS_DETAIL.
+
+#include "detail_data.glsl"
+#include "detail_geometry.glsl"
+#include "detail_csg.glsl"
 
 struct DetailHit {
     bool discard_fragment;
@@ -10,14 +16,201 @@ struct DetailHit {
     vec3 texture_normal;
 };
 
-DetailHit detail_shade(vec2 uv, vec3 p, vec3 t, vec3 b, vec3 n, vec3 view, vec3 l) {
+struct Trace {
+    bool found;    // false: the ray left the surface (curved meshes) before reaching anything
+    float t;
+    vec3 pos;      // (u, v, h)
+    vec4 info;     // facet normal (texture space, any orientation), element record texel (-1 base)
+};
+
+// Evaluate the elements of one cell over [ta, tb] of ray r; xref: where the frames are taken.
+float eval_cell(vec4 cell, Ray r, float ta, float tb, vec2 xref, out vec4 info, out bool refine) {
+    gA_n = 0;
+    gS_n = 0;
+    refine = false;
+    vec2 range = vec2(ta, tb);
+    // Base = { h < 0 } is solid until subtracted
+    vec2 base = height_range(r, false);
+    push_global(true, base, vec4(0.0, 0.0, 1.0, -1.0), range);
+    int count = min(int(cell.g), CONFIG_MAX_LIST);
+    int list[CONFIG_MAX_LIST];
+    int k = int(cell.r);
+    for (int i = 0; i < count; ++i) {
+        list[i] = k;
+        k += record_length(k);
+    }
+    for (int i = 0; i < count; ++i) {
+        Element e = load_element(list[i]);
+        if (e.cap) continue;  // claims nothing alone: intersected with its ending element below
+#if HAS_QUADRATIC || HAS_PERTURBATION
+        refine = refine || e.quad || e.perturbation >= 0;
+#endif
+        Frame f = element_frame(e, xref);
+        Span sp = element_span(e, list[i], i, count, list, r);
+        element_intervals(0, e, list[i], f, r);
+        push_clipped(sp.range, sp.c0, sp.c1, range);
+#if HAS_CSG
+        for (int end = 0; end < 2; ++end) {
+            if (sp.cap_rec[end] < 0 || sp.beyond[end].x >= sp.beyond[end].y) continue;
+            Element c = load_element(sp.cap_rec[end]);
+            Frame fc = element_frame(c, xref);
+            element_intervals(1, c, sp.cap_rec[end], fc, r);
+            push_capped(sp.beyond[end], range);
+        }
+#endif
+    }
+    return first_entry(info);
+}
+
+// Height of the ray above the (curved) base surface at parameter t.
+float ray_height(float h0, vec3 dir, float kappa_dir, float t) {
+    return h0 + dir.z * t + 0.5 * kappa_dir * t * t;
+}
+
+// Algorithm 1: walk every grid cell the projected ray crosses, none skipped; a cell is evaluated only
+// where the ray gets below its maximum height; hits outside the current cell are ignored.
+// uv0, h0: entry point; dir: unit texture-space direction (dir.z < 0); kappa_dir: curvature along the
+// ray's projected direction (texture units, 0 on a flat mesh).
+Trace trace_detail(vec2 uv0, float h0, vec3 dir, float kappa_dir) {
+    Trace tr;
+    tr.found = false;
+    tr.t = 0.0;
+    tr.pos = vec3(uv0, h0);
+    tr.info = vec4(0.0, 0.0, 1.0, -1.0);
+    vec2 n = vec2(u_grid_size);
+    vec2 g = uv0 * n;
+    ivec2 cell = ivec2(floor(g));
+    ivec2 step = ivec2(sign(dir.xy));
+    vec2 inv = vec2(abs(dir.x) > 1e-20 ? 1.0 / dir.x : BIG, abs(dir.y) > 1e-20 ? 1.0 / dir.y : BIG);
+    vec2 tdelta = abs(inv) / n;
+    vec2 tmax;
+    tmax.x = step.x > 0 ? ((float(cell.x) + 1.0) / n.x - uv0.x) * inv.x
+           : (step.x < 0 ? (float(cell.x) / n.x - uv0.x) * inv.x : BIG);
+    tmax.y = step.y > 0 ? ((float(cell.y) + 1.0) / n.y - uv0.y) * inv.y
+           : (step.y < 0 ? (float(cell.y) / n.y - uv0.y) * inv.y : BIG);
+    tmax = max(tmax, vec2(0.0));
+    float t_in = 0.0;
+    for (int it = 0; it < CONFIG_MAX_STEPS; ++it) {
+        bool inside = all(greaterThanEqual(cell, ivec2(0))) && all(lessThan(cell, u_grid_size));
+        float t_out = inside ? min(tmax.x, tmax.y) : BIG;
+        float h_in = ray_height(h0, dir, kappa_dir, t_in);
+        float h_out;
+        Ray r;
+        r.o = uv0;
+        r.d = dir.xy;
+#if VARIANT_CURVED
+        if (t_out < BIG) {
+            h_out = ray_height(h0, dir, kappa_dir, t_out);
+            r.hB = t_out > t_in ? (h_out - h_in) / (t_out - t_in) : dir.z + kappa_dir * t_in;
+        } else {
+            r.hB = dir.z + kappa_dir * t_in;  // beyond the grid: continue along the tangent
+            h_out = r.hB < 0.0 ? -BIG : h_in;
+        }
+        r.hA = h_in - r.hB * t_in;
+        if (h_in > u_h_top + 1e-6 && r.hB >= 0.0) return tr;  // left the surface: nothing to hit
+#else
+        r.hA = h0;
+        r.hB = dir.z;
+        h_out = t_out < BIG ? ray_height(h0, dir, 0.0, t_out) : -BIG;
+#endif
+        vec4 c = inside ? grid_cell(cell) : vec4(0.0);
+        if (min(h_in, h_out) < c.b || (c.g < 0.5 && h_out < 0.0)) {
+            float t_hit = BIG;
+            vec4 info = vec4(0.0, 0.0, 1.0, -1.0);
+            if (c.g < 0.5) {
+                // empty cell: the base plane
+                vec2 b = height_range(r, false);
+                if (b.x < t_out && b.y > t_in) t_hit = max(b.x, t_in);
+            } else {
+                float t_ref = clamp(abs(r.hB) > 1e-20 ? -r.hA / r.hB : t_in, t_in, min(t_out, t_in + 4.0));
+                bool refine;
+                t_hit = eval_cell(c, r, t_in, t_out, r.o + t_ref * r.d, info, refine);
+#if HAS_QUADRATIC || HAS_PERTURBATION
+                if (refine && t_hit < BIG) {
+                    // frames of curved / perturbed elements again, at the hit: the local straight
+                    // approximation of section 5.2 taken where it matters
+                    vec4 info2;
+                    bool unused;
+                    float t2 = eval_cell(c, r, t_in, t_out, r.o + t_hit * r.d, info2, unused);
+                    if (t2 < BIG) { t_hit = t2; info = info2; }
+                }
+#endif
+            }
+            if (t_hit < BIG) {
+                tr.found = true;
+                tr.t = t_hit;
+                tr.pos = vec3(uv0 + t_hit * dir.xy, r.hA + r.hB * t_hit);
+                tr.info = info;
+                return tr;
+            }
+        }
+        if (!inside) return tr;
+        t_in = t_out;
+        if (tmax.x < tmax.y) { cell.x += step.x; tmax.x += tdelta.x; }
+        else { cell.y += step.y; tmax.y += tdelta.y; }
+    }
+    return tr;
+}
+
+// texture-space direction of a world direction w in the frame (t, b, n) with scales (su, sv, sh)
+vec3 to_texture(vec3 w, vec3 t, vec3 b, vec3 n, vec3 scale) {
+    return vec3(dot(w, t) / scale.x, dot(w, b) / scale.y, dot(w, n) / scale.z);
+}
+
+DetailHit detail_shade(vec2 uv, vec3 p, vec3 t, vec3 b, vec3 n, vec3 view, vec3 l, vec2 uv_scale,
+                       vec2 curvature) {
     DetailHit hit;
     hit.discard_fragment = false;
-    hit.color = blinn_phong(base_material(), n, l, view, 1.0);
-    hit.height = 0.0;
-    hit.feature = -1;
-    hit.world = p;
-    hit.world_normal = n;
-    hit.texture_normal = vec3(0.0, 0.0, 1.0);
+    vec3 scale = vec3(uv_scale, sqrt(uv_scale.x * uv_scale.y));
+    vec3 dir = to_texture(-view, t, b, n, scale);
+    dir.z = min(dir.z, -1e-6 * length(dir.xy));
+    dir = normalize(dir);
+    float kappa_dir = 0.0;
+    vec2 kappa = curvature * uv_scale * uv_scale / scale.z;  // texture units
+#if VARIANT_CURVED
+    kappa_dir = kappa.x * dir.x * dir.x + kappa.y * dir.y * dir.y;
+#endif
+    Trace tr = trace_detail(uv, u_h_top, dir, kappa_dir);
+    if (!tr.found) {
+        hit.discard_fragment = true;
+        return hit;
+    }
+    vec3 nt = normalize(tr.info.xyz);
+    if (dot(nt, dir) > 0.0) nt = -nt;
+    vec3 nw = normalize(nt.x / scale.x * t + nt.y / scale.y * b + nt.z / scale.z * n);
+    int rec = int(tr.info.w);
+    Material m = base_material();
+    int feature = -1;
+    if (rec >= 0) {
+        Element e = load_element(rec);
+        feature = e.id;
+        m = load_material(e.material);
+    }
+    float lit = 1.0;
+#if VARIANT_SHADOWS
+    vec3 lt = to_texture(l, t, b, n, scale);
+    if (lt.z <= 1e-6 * length(lt.xy)) {
+        lit = 0.0;
+    } else {
+        lt = normalize(lt);
+        // re-project the visible point onto the object surface along the light, trace it again
+        float back = (u_h_top - tr.pos.z) / lt.z;
+        vec2 start = tr.pos.xy + back * lt.xy;
+        float kl = 0.0;
+#if VARIANT_CURVED
+        kl = kappa.x * lt.x * lt.x + kappa.y * lt.y * lt.y;
+#endif
+        Trace sh = trace_detail(start, u_h_top, -lt, kl);
+        float tol = 2e-5 + 2e-3 / float(max(u_grid_size.x, u_grid_size.y));
+        if (sh.found && distance(sh.pos, tr.pos) > tol) lit = 0.0;
+    }
+#endif
+    hit.color = blinn_phong(m, nw, l, view, lit);
+    hit.height = tr.pos.z;
+    hit.feature = feature;
+    vec2 duv = tr.pos.xy - uv;
+    hit.world = p + t * (duv.x * scale.x) + b * (duv.y * scale.y) + n * ((tr.pos.z - u_h_top) * scale.z);
+    hit.world_normal = nw;
+    hit.texture_normal = nt;
     return hit;
 }

@@ -68,7 +68,7 @@ void main() {
     vec3 view = normalize(u_eye - v_position);
     vec3 l = normalize(u_light_dir);
 #if HAS_DETAIL
-    DetailHit hit = detail_shade(v_uv, v_position, t, b, n, view, l);
+    DetailHit hit = detail_shade(v_uv, v_position, t, b, n, view, l, v_uv_scale, v_curvature);
     if (hit.discard_fragment) discard;
     o_color = vec4(hit.color, 1.0);
     o_hit = vec4(hit.height, distance(u_eye, hit.world), float(hit.feature), 1.0);

@@ -1,0 +1,301 @@
+// Ray / profile intervals of one element (Algorithm 2's projected facets), their span clips (the
+// priorities of section 5.4 as docs/geometry.md defines them) and the special CSG of section 5.3:
+// solid = (Base U Additions) \ Subtractions, first entry point along the ray.
+
+#define HITS (CONFIG_MAX_HITS + 2)
+#if HAS_CSG
+#define SEGS (CONFIG_MAX_LIST * HITS + 2)
+#else
+#define SEGS (HITS + 2)
+#endif
+
+// Membership is tested this far (texture units) after a candidate entry point; subtractions are
+// extended by as much before their start, so rounding never opens a gap between two abutting pieces.
+const float T_EPS = 2e-6;
+
+// A boundary of an interval: the texture-space normal of the facet (any orientation) and the texel
+// index of the element record it belongs to (-1: the base plane).
+// Intervals of one element, two slots (an element and its cap), additions (A) and subtractions (S).
+int nA[2];
+int nS[2];
+vec2 rA[2 * HITS];
+vec4 rA0[2 * HITS];
+vec4 rA1[2 * HITS];
+vec2 rS[2 * HITS];
+vec4 rS0[2 * HITS];
+vec4 rS1[2 * HITS];
+
+// Accumulated over the cell: additions with the info of their start, subtractions with that of their end.
+int gA_n;
+int gS_n;
+vec2 gA[SEGS];
+vec4 gA_info[SEGS];
+vec2 gS[SEGS];
+vec4 gS_info[SEGS];
+
+void push_raw(int slot, bool add, vec2 iv, vec4 i0, vec4 i1) {
+    if (iv.x >= iv.y) return;
+    if (add) {
+        if (nA[slot] >= HITS) return;
+        int k = slot * HITS + nA[slot]++;
+        rA[k] = iv; rA0[k] = i0; rA1[k] = i1;
+    } else {
+        if (nS[slot] >= HITS) return;
+        int k = slot * HITS + nS[slot]++;
+        rS[k] = iv; rS0[k] = i0; rS1[k] = i1;
+    }
+}
+
+// Intersect [iv] (with infos at its ends) with a clip range (with the clip planes' infos).
+void clip_interval(inout vec2 iv, inout vec4 i0, inout vec4 i1, vec2 range, vec4 c0, vec4 c1) {
+    if (range.x > iv.x) { iv.x = range.x; i0 = c0; }
+    if (range.y < iv.y) { iv.y = range.y; i1 = c1; }
+}
+
+// All ray / profile intervals of element e (record at texel rec) in slot `slot`, in the frame f.
+void element_intervals(int slot, Element e, int rec, Frame f, Ray r) {
+    nA[slot] = 0;
+    nS[slot] = 0;
+    float sigma = perturbation_scale(e.perturbation, f.s);
+    if (sigma <= 1e-9) return;
+    vec2 N2 = vec2(-f.T.y, f.T.x);
+    vec3 Nx = vec3(N2, 0.0);  // profile x axis in texture space
+    float d0 = dot(r.o - f.c, N2);
+    float dd = dot(r.d, N2);
+    // the ray in the profile plane: P0 + t D; its normal nrm gives every vertex's side (the 1D position
+    // of the vertex projected onto the base along the ray, relative to the ray's, scaled by hB)
+    vec2 P0 = vec2(d0, r.hA);
+    vec2 D = vec2(dd, r.hB);
+    vec2 nrm = vec2(r.hB, -dd);
+    float inv = 1.0 / max(dot(D, D), 1e-30);
+    float t_base = abs(r.hB) > 1e-20 ? -r.hA / r.hB : BIG;
+    vec4 base_info = vec4(0.0, 0.0, 1.0, float(rec));
+
+    int n = min(int(data_texel(e.profile).x), CONFIG_MAX_HITS - 1);
+    float ct[HITS];
+    vec2 cn[HITS];
+    int nc = 0;
+    vec2 first = sigma * profile_point(e.profile, 0);
+    vec2 p = first;
+    float sp = dot(p - P0, nrm);
+    for (int i = 0; i < n; ++i) {
+        bool closing = i == n - 1;
+        vec2 q = closing ? first : sigma * profile_point(e.profile, i + 1);
+        float sq = dot(q - P0, nrm);
+        if ((sp >= 0.0) != (sq >= 0.0)) {
+            vec2 X = p + (q - p) * (sp / (sp - sq));
+            float t = closing && t_base < BIG ? t_base : dot(X - P0, D) * inv;
+            vec2 ed = q - p;
+            vec2 n2 = vec2(-ed.y, ed.x);
+            // insertion sort by t
+            int j = nc;
+            while (j > 0 && ct[j - 1] > t) { ct[j] = ct[j - 1]; cn[j] = cn[j - 1]; --j; }
+            ct[j] = t;
+            cn[j] = n2;
+            ++nc;
+        }
+        p = q;
+        sp = sq;
+    }
+    vec2 above = height_range(r, true);
+    vec2 below = height_range(r, false);
+    for (int k = 0; k + 1 < nc; k += 2) {
+        vec2 iv = vec2(ct[k], ct[k + 1]);
+        vec4 i0 = vec4(normalize(cn[k].x * Nx + vec3(0.0, 0.0, cn[k].y)), float(rec));
+        vec4 i1 = vec4(normalize(cn[k + 1].x * Nx + vec3(0.0, 0.0, cn[k + 1].y)), float(rec));
+#if HAS_PROTRUSION
+        vec2 a = iv; vec4 a0 = i0; vec4 a1 = i1;
+        clip_interval(a, a0, a1, above, base_info, base_info);
+        push_raw(slot, true, a, a0, a1);
+#endif
+        vec2 s = iv; vec4 s0 = i0; vec4 s1 = i1;
+        clip_interval(s, s0, s1, below, base_info, base_info);
+        push_raw(slot, false, s, s0, s1);
+    }
+#if HAS_PROTRUSION
+    // the subtraction wedge: above the base, over the groove's mouth O = { x : inside(x, 0-) }
+    float ox[HITS];
+    int no = 0;
+    p = first;
+    for (int i = 0; i + 1 < n; ++i) {
+        vec2 q = sigma * profile_point(e.profile, i + 1);
+        if ((p.y < 0.0) != (q.y < 0.0)) {
+            float x = p.x + (q.x - p.x) * (-p.y) / (q.y - p.y);
+            int j = no;
+            while (j > 0 && ox[j - 1] > x) { ox[j] = ox[j - 1]; --j; }
+            ox[j] = x;
+            ++no;
+        }
+        p = q;
+    }
+    for (int k = 0; k + 1 < no; k += 2) {
+        vec2 iv;
+        vec4 i0 = vec4(-Nx, float(rec));
+        vec4 i1 = vec4(Nx, float(rec));
+        if (abs(dd) < 1e-12) {
+            iv = (d0 >= ox[k] && d0 <= ox[k + 1]) ? vec2(-BIG, BIG) : vec2(BIG, -BIG);
+        } else {
+            float ta = (ox[k] - d0) / dd;
+            float tb = (ox[k + 1] - d0) / dd;
+            iv = vec2(min(ta, tb), max(ta, tb));
+        }
+        clip_interval(iv, i0, i1, above, base_info, base_info);  // h >= 0
+        push_raw(slot, false, iv, i0, i1);
+    }
+#endif
+}
+
+// The element's span along the ray: the clips at its two ends (docs/geometry.md), with the infos of
+// the clip planes (their normals are horizontal). Returns (lo, hi); c0, c1 the infos at lo, hi.
+// `beyond` gets, per end with a cap, the range past that end's normal line (else empty).
+struct Span {
+    vec2 range;
+    vec4 c0;
+    vec4 c1;
+    vec2 beyond[2];
+    int cap_rec[2];  // texel index of the cap element's record per end, -1 none
+};
+
+void span_add(inout Span sp, vec2 hp, vec4 info_lo, vec4 info_hi) {
+    if (hp.x > sp.range.x) { sp.range.x = hp.x; sp.c0 = info_lo; }
+    if (hp.y < sp.range.y) { sp.range.y = hp.y; sp.c1 = info_hi; }
+}
+
+// keep dot(X - P, m) <= 0
+void span_keep(inout Span sp, Ray r, vec2 P, vec2 m, int rec) {
+    vec4 info = vec4(m, 0.0, float(rec));
+    span_add(sp, halfplane(r, P, m), info, info);
+}
+
+Span element_span(Element e, int rec, int i, int count, int list[CONFIG_MAX_LIST], Ray r) {
+    Span sp;
+    sp.range = vec2(-BIG, BIG);
+    sp.c0 = vec4(0.0, 0.0, 1.0, float(rec));
+    sp.c1 = sp.c0;
+    sp.beyond[0] = vec2(BIG, -BIG);
+    sp.beyond[1] = vec2(BIG, -BIG);
+    sp.cap_rec[0] = -1;
+    sp.cap_rec[1] = -1;
+    bool done[2] = bool[2](false, false);
+#if HAS_CSG
+    for (int w = 0; w < 2; ++w) {
+        int q = w == 0 ? e.q1 : e.q2;
+        int kind = rel_kind(q);
+        if (kind == REL_NONE || count < 2) continue;
+        int end = rel_end(q);
+        int nb = list[w == 0 ? (i + count - 1) % count : (i + 1) % count];
+        Element o = load_element(nb);
+        vec2 E = end_point(e, end);
+        if (kind == REL_CORNER && !done[end]) {
+            // miter: the line through the joint perpendicular to T_in + T_out; each keeps its side
+            vec2 t_self = end_tangent(e, end);
+            vec2 t_other = end_tangent(o, 1 - end);
+            vec2 m = safe_normalize(t_self + t_other, t_self);
+            span_keep(sp, r, E, end == 1 ? m : -m, rec);
+            done[end] = true;
+        } else if (kind == REL_TJUNCTION && rel_side(q) == SIDE_BOTH && !done[end]) {
+            // intersected end: stop at the through element's centre line, keeping the body's side
+            Frame fo = element_frame(o, E);
+            vec2 No = vec2(-fo.T.y, fo.T.x);
+#if HAS_QUADRATIC
+            vec2 body = e.quad ? bezier(e, 0.5) : 0.5 * (e.p0 + e.p2);
+#else
+            vec2 body = 0.5 * (e.p0 + e.p2);
+#endif
+            float side = dot(body - fo.c, No);
+            span_keep(sp, r, fo.c, side >= 0.0 ? -No : No, rec);
+            done[end] = true;
+        } else if (kind == REL_CAP && rel_side(q) == SIDE_BOTH && !done[end] && o.cap) {
+            vec2 out_t = end == 1 ? end_tangent(e, 1) : -end_tangent(e, 0);
+            span_keep(sp, r, E, out_t, rec);
+            sp.beyond[end] = halfplane(r, E, -out_t);
+            sp.cap_rec[end] = nb;
+            done[end] = true;
+        }
+    }
+#endif
+    // ends without a relation: the normal line at the end
+    if (!done[0]) span_keep(sp, r, e.p0, -end_tangent(e, 0), rec);
+    if (!done[1]) span_keep(sp, r, e.p2, end_tangent(e, 1), rec);
+    return sp;
+}
+
+void push_global(bool add, vec2 iv, vec4 info, vec2 cell) {
+    iv.x = max(iv.x, cell.x);
+    iv.y = min(iv.y, cell.y);
+    if (iv.x >= iv.y) return;
+    if (add) {
+        if (gA_n < SEGS) { gA[gA_n] = iv; gA_info[gA_n] = info; ++gA_n; }
+    } else {
+        if (gS_n < SEGS) { gS[gS_n] = iv; gS_info[gS_n] = info; ++gS_n; }
+    }
+}
+
+// Push slot 0's intervals clipped to `range` (infos c0 / c1 at clipped ends).
+void push_clipped(vec2 range, vec4 c0, vec4 c1, vec2 cell) {
+    for (int k = 0; k < nA[0]; ++k) {
+        vec2 iv = rA[k]; vec4 i0 = rA0[k]; vec4 i1 = rA1[k];
+        clip_interval(iv, i0, i1, range, c0, c1);
+        push_global(true, iv, i0, cell);
+    }
+    for (int k = 0; k < nS[0]; ++k) {
+        vec2 iv = rS[k]; vec4 i0 = rS0[k]; vec4 i1 = rS1[k];
+        clip_interval(iv, i0, i1, range, c0, c1);
+        push_global(false, iv, i1, cell);
+    }
+}
+
+#if HAS_CSG
+// Beyond an isolated end: the element's (slot 0) intervals past the end, intersected with the cap
+// element's (slot 1) of the same kind (addition with addition, subtraction with subtraction).
+void push_capped(vec2 beyond, vec2 cell) {
+    for (int pass = 0; pass < 2; ++pass) {
+        bool add = pass == 0;
+        int na = add ? nA[0] : nS[0];
+        int nb = add ? nA[1] : nS[1];
+        for (int a = 0; a < na; ++a) {
+            vec2 ia = add ? rA[a] : rS[a];
+            vec4 a0 = add ? rA0[a] : rS0[a];
+            vec4 a1 = add ? rA1[a] : rS1[a];
+            clip_interval(ia, a0, a1, beyond, a0, a1);
+            if (ia.x >= ia.y) continue;
+            for (int b = 0; b < nb; ++b) {
+                int kb = HITS + b;
+                vec2 ib = add ? rA[kb] : rS[kb];
+                vec4 b0 = add ? rA0[kb] : rS0[kb];
+                vec4 b1 = add ? rA1[kb] : rS1[kb];
+                vec2 iv = ia; vec4 i0 = a0; vec4 i1 = a1;
+                clip_interval(iv, i0, i1, ib, b0, b1);
+                push_global(add, iv, add ? i0 : i1, cell);
+            }
+        }
+    }
+}
+#endif
+
+bool in_solid(float x) {
+    bool inside = false;
+    for (int k = 0; k < gA_n; ++k) {
+        if (gA[k].x <= x && x < gA[k].y) { inside = true; break; }
+    }
+    if (!inside) return false;
+    for (int k = 0; k < gS_n; ++k) {
+        if (gS[k].x - T_EPS <= x && x < gS[k].y) return false;
+    }
+    return true;
+}
+
+// The first entry into the solid among the accumulated intervals: t (BIG if none) and its info.
+float first_entry(out vec4 info) {
+    float best = BIG;
+    info = vec4(0.0, 0.0, 1.0, -1.0);
+    for (int k = 0; k < gA_n; ++k) {
+        float c = gA[k].x;
+        if (c < best && in_solid(c + T_EPS)) { best = c; info = gA_info[k]; }
+    }
+    for (int k = 0; k < gS_n; ++k) {
+        float c = gS[k].y;
+        if (c < best && in_solid(c + T_EPS)) { best = c; info = gS_info[k]; }
+    }
+    return best;
+}

@@ -1,0 +1,391 @@
+"""The vectorizer, end to end: a height map -> a paths.json document (version 1) and statistics.
+
+Stages (each its own module): :mod:`.heightfield` (heights, base surface, masks), :mod:`.skeleton` (graph),
+:mod:`.centerline` (sub-pixel chains, junctions, through-paths), :mod:`.fit` (lines and quadratics),
+:mod:`.profiles` (cross-sections, clustering, tapers), :mod:`.materials`. Grooves (below the base) and
+ridges (above it) are separate passes with separate masks.
+
+Texture space (``docs/format.md``): the image covers UV ``[0,1]²`` with ``v`` up; pixel coordinates
+``(x, y)`` (y down, pixel ``(col, row)`` centred at ``(col + 0.5, row + 0.5)``) map to
+``u = x / W``, ``v = 1 - y / H``. Lengths across paths (profile offsets, widths) are converted with
+``1 / W``: for non-square images, offsets are in ``u`` units.
+
+Junctions: a chain that ends on a through chain gets its end point moved onto the through chain's fitted
+curve (its closest point), so the encoder sees the T exactly; chains that end at a junction without a
+through chain share the junction point exactly.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from . import centerline, fit, heightfield, materials, profiles, skeleton
+from .centerline import Chain
+from .fit import Seg
+from .heightfield import InputError
+
+
+@dataclass
+class Options:
+    """Every knob of the vectorizer, with the CLI's defaults."""
+
+    mid_level: float = 0.5
+    scale: float = heightfield.DEFAULT_SCALE
+    invert: bool = False
+    alpha: str = "ignore"
+    tolerance: float = 0.5
+    profile_points: int = 5
+    base_window: int = 41
+    denoise: float = 0.8
+    min_length: float = 6.0
+    max_size: int = heightfield.DEFAULT_MAX_SIZE
+    features: str = "both"  # both | grooves | ridges
+    taper: bool = True
+
+    def check(self) -> None:
+        if not self.tolerance > 0:
+            raise InputError(f"tolerance: must be > 0 px (got {self.tolerance})")
+        if self.profile_points < 3:
+            raise InputError(f"profile-points: at least 3 (got {self.profile_points})")
+        if self.base_window < 3:
+            raise InputError(f"base-window: at least 3 px (got {self.base_window})")
+        if self.features not in ("both", "grooves", "ridges"):
+            raise InputError(f"features: both, grooves or ridges (got {self.features!r})")
+
+
+@dataclass
+class FittedPath:
+    """A path in pixel coordinates, before conversion to UV."""
+
+    segs: list[Seg]
+    chain: Chain
+    sign: float
+    measured: profiles.Measured | None = None
+    profile_id: str = ""
+    width: float = 1.0
+    depth: float = 1.0
+
+
+@dataclass
+class Result:
+    """``doc``: the paths.json document; ``stats``: the report; ``paths``: fitted paths (px);
+    ``junctions``/``ends``: node positions (px)."""
+
+    doc: dict[str, Any]
+    stats: dict[str, Any]
+    paths: list[FittedPath]
+    junctions: list[np.ndarray]
+    ends: list[np.ndarray]
+    warnings: list[str] = field(default_factory=list)
+    width: int = 0
+    height: int = 0
+    field: heightfield.Field | None = None
+
+
+Progress = Callable[[str], None]
+
+
+def vectorize_file(path: str | Path, opts: Options | None = None, labels: str | Path | None = None,
+                   on_stage: Progress | None = None) -> Result:
+    """Read an image (see :func:`heightfield.read_image`) and vectorize it."""
+    opts = opts or Options()
+    opts.check()
+    t0 = time.perf_counter()
+    img = heightfield.read_image(path, opts.alpha, opts.max_size)
+    h = heightfield.to_heights(img.values, opts.mid_level, opts.scale, opts.invert)
+    lab = materials.read_labels(labels) if labels is not None else None
+    read_s = time.perf_counter() - t0
+    res = vectorize_heights(h, opts, lab, on_stage)
+    res.warnings = img.warnings + res.warnings
+    res.stats["stages"] = {"read": round(read_s, 4), **res.stats["stages"]}
+    res.stats["seconds"] = round(res.stats["seconds"] + read_s, 4)
+    res.stats["downsampled"] = img.downsampled
+    return res
+
+
+def vectorize_heights(h: np.ndarray, opts: Options | None = None, labels: np.ndarray | None = None,
+                      on_stage: Progress | None = None) -> Result:
+    """Vectorize a height field ``(H, W)`` in texture units (row 0 at the top, v = 1)."""
+    opts = opts or Options()
+    opts.check()
+    h = np.asarray(h, dtype=np.float32)
+    if h.ndim != 2 or min(h.shape) < 2:
+        raise InputError(f"the height map must be a 2D image of at least 2x2 pixels (got shape {h.shape})")
+    if not np.isfinite(h).all():
+        raise InputError("the height map has NaN or infinite values")
+    height, width = h.shape
+    stages: dict[str, float] = {}
+    t_all = time.perf_counter()
+
+    def stage(name: str, t0: float) -> float:
+        stages[name] = stages.get(name, 0.0) + time.perf_counter() - t0
+        if on_stage is not None:
+            on_stage(name)
+        return time.perf_counter()
+
+    t = time.perf_counter()
+    fld = heightfield.measure(h, opts.base_window, opts.denoise)
+    t = stage("heightfield", t)
+    passes = []
+    if opts.features in ("both", "grooves"):
+        passes.append((-1.0, fld.grooves))
+    if opts.features in ("both", "ridges"):
+        passes.append((1.0, fld.ridges))
+    fitted: list[FittedPath] = []
+    junctions: list[np.ndarray] = []
+    skel_px: list[np.ndarray] = []
+    chain_pts: list[tuple[int, np.ndarray]] = []
+    node_hw: dict[tuple[float, int], float] = {}
+    for sign, mask in passes:
+        g = skeleton.skeleton_graph(mask, opts.min_length)
+        t = stage("skeleton", t)
+        depth = (sign * fld.residual_smooth).astype(np.float32)
+        chains = centerline.build_chains(g, depth, (height, width))
+        jn = {n for n in g.nodes if g.degree(n) >= 3}
+        for n in jn:
+            node_hw[(sign, n)] = g.node_half_width(n)
+        junctions += [g.nodes[n].xy.copy() for n in jn]
+        skel_px += [np.stack([e.pixels[:, 1] + 0.5, e.pixels[:, 0] + 0.5], axis=1) for e in g.edges.values()
+                    if len(e.pixels)]
+        if opts.taper:
+            for ch in chains:
+                _extend_taper(ch, jn)
+        t = stage("centerline", t)
+        start = len(fitted)
+        for ch in chains:
+            segs = fit.fit_chain(ch.points, opts.tolerance, ch.closed, max(2, int(round(ch.half_width))))
+            if segs:
+                fitted.append(FittedPath(segs, ch, sign))
+                chain_pts.append((len(fitted) - 1, ch.points))
+        _snap_junctions(fitted[start:], g)
+        t = stage("fit", t)
+        for fp in fitted[start:]:
+            avoid = _avoid(fp, g, jn)
+            fp.measured = profiles.measure(fp.segs, fld.residual, sign, fp.chain.half_width, avoid, opts.taper)
+        t = stage("profiles", t)
+    # drop what is too short or too faint to be a feature
+    keep = []
+    for fp in fitted:
+        m = fp.measured
+        length = sum(s.length() for s in fp.segs)
+        low = fld.thresholds["grooves" if fp.sign < 0 else "ridges"][0]
+        if m is None or length < opts.min_length or m.peak < 0.5 * low or m.right - m.left <= 0.5:
+            continue
+        keep.append(fp)
+    fitted = keep
+    doc, n_profiles = _document(fitted, width, height, opts, labels)
+    t = stage("document", t)
+    seconds = time.perf_counter() - t_all
+    ends = [p for fp in fitted if not fp.chain.closed for p, node in
+            ((fp.segs[0].p0, fp.chain.start_node), (fp.segs[-1].p1, fp.chain.end_node))
+            if not _is_junction_end(fp, node, junctions)]
+    used_j = _used_junctions(fitted, junctions)
+    rms = _fit_rms(fitted, [p for _, p in chain_pts])
+    skel_rms = _skeleton_rms(fitted, skel_px)
+    lines = sum(s.ctrl is None for fp in fitted for s in fp.segs)
+    quads = sum(s.ctrl is not None for fp in fitted for s in fp.segs)
+    warnings: list[str] = []
+    if not fitted:
+        warnings.append("no grooves or ridges found (the map is flat, or only noise)")
+    stats = {
+        "paths": len(fitted),
+        "grooves": sum(fp.sign < 0 for fp in fitted),
+        "ridges": sum(fp.sign > 0 for fp in fitted),
+        "segments": lines + quads,
+        "lines": lines,
+        "quadratics": quads,
+        "profiles": n_profiles,
+        "materials": len(doc["materials"]),
+        "junctions": len(used_j),
+        "ends": len(ends),
+        "tapers": sum(1 for p in doc["paths"] if "perturbation" in p),
+        "seconds": round(seconds, 4),
+        "fit_rms_px": round(rms, 4),
+        "skeleton_rms_px": round(skel_rms, 4),
+        "noise_sigma": fld.sigma,
+        "size": [width, height],
+        "stages": {k: round(v, 4) for k, v in stages.items()},
+    }
+    return Result(doc, stats, fitted, used_j, ends, warnings, width, height, fld)
+
+
+# --- helpers --------------------------------------------------------------------------------------------
+
+
+def _extend_taper(ch: Chain, junctions: set[int]) -> None:
+    """A chain whose depth falls linearly toward an isolated end is extended to where it reaches 0."""
+    if ch.closed or ch.depth is None or len(ch.points) < 8:
+        return
+    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(ch.points, axis=0), axis=1))])
+    d = ch.depth.copy()
+    tp = profiles.detect_taper(s[1:-1], d[1:-1], 6 * ch.half_width)
+    if tp is None:
+        return
+    z = profiles.zero_crossing(s[1:-1], d[1:-1])
+    if z is None:
+        return
+    z_start, z_end = z
+    length = float(s[-1])
+    hw = ch.half_width
+    if np.isfinite(z_end) and ch.end_node not in junctions and not ch.open_end and length < z_end < length * 1.5:
+        k = max(2, min(len(ch.points) - 1, int(3 * hw)))
+        dvec = ch.points[-2] - ch.points[-1 - k]
+        dvec /= max(np.linalg.norm(dvec), 1e-9)
+        ch.points[-1] = ch.points[-2] + (z_end - s[-2]) * dvec
+    if np.isfinite(z_start) and ch.start_node not in junctions and not ch.open_start and -0.5 * length < z_start < 0:
+        k = max(2, min(len(ch.points) - 1, int(3 * hw)))
+        dvec = ch.points[1] - ch.points[k]
+        dvec /= max(np.linalg.norm(dvec), 1e-9)
+        ch.points[0] = ch.points[1] + (s[1] - z_start) * dvec
+
+
+def _snap_junctions(paths: list[FittedPath], g: skeleton.Graph) -> None:
+    """Move ends at a junction onto the through path's curve (exactly on it), through paths first."""
+    through: dict[int, FittedPath] = {}
+    for fp in paths:
+        for n in fp.chain.through:
+            through.setdefault(n, fp)
+    for _ in range(3):
+        for fp in paths:
+            for at_start, node in ((True, fp.chain.start_node), (False, fp.chain.end_node)):
+                if node is None or node not in through or through[node] is fp:
+                    continue
+                tp = through[node]
+                j = g.nodes[node].xy
+                k, tt, q = fit.closest_point(tp.segs, j)
+                if at_start:
+                    fp.segs[0].p0 = q.copy()
+                else:
+                    fp.segs[-1].p1 = q.copy()
+
+
+def _avoid(fp: FittedPath, g: skeleton.Graph, junctions: set[int]) -> list[tuple[np.ndarray, float]]:
+    out = []
+    hw = fp.chain.half_width
+    for n in list(fp.chain.through) + [fp.chain.start_node, fp.chain.end_node]:
+        if n is not None and n in junctions:
+            out.append((g.nodes[n].xy, 1.8 * max(g.node_half_width(n), hw) + 2.0))
+    if not fp.chain.closed:
+        for p, node, is_open in ((fp.segs[0].p0, fp.chain.start_node, fp.chain.open_start),
+                                 (fp.segs[-1].p1, fp.chain.end_node, fp.chain.open_end)):
+            if node not in junctions:
+                out.append((p, 1.5 * hw + 1.0 if not is_open else 0.5))
+    return out
+
+
+def _is_junction_end(fp: FittedPath, node: int | None, junctions: list[np.ndarray]) -> bool:
+    if node is None:
+        return False
+    p = fp.segs[0].p0 if node == fp.chain.start_node else fp.segs[-1].p1
+    return any(np.linalg.norm(p - j) <= 2.0 * fp.chain.half_width + 2.0 for j in junctions)
+
+
+def _used_junctions(paths: list[FittedPath], junctions: list[np.ndarray]) -> list[np.ndarray]:
+    """Junctions where at least three path branches still meet."""
+    out = []
+    for j in junctions:
+        branches = 0
+        for fp in paths:
+            r = 2.0 * fp.chain.half_width + 2.0
+            if not fp.chain.closed:
+                branches += int(np.linalg.norm(fp.segs[0].p0 - j) <= r) + int(np.linalg.norm(fp.segs[-1].p1 - j) <= r)
+            d = fit.distances(fp.segs, j[None, :], 0.25)[0]
+            near_end = not fp.chain.closed and min(np.linalg.norm(fp.segs[0].p0 - j),
+                                                   np.linalg.norm(fp.segs[-1].p1 - j)) <= r
+            if d <= r and not near_end:
+                branches += 2
+        if branches >= 3:
+            out.append(j)
+    return out
+
+
+def _fit_rms(paths: list[FittedPath], pts: list[np.ndarray]) -> float:
+    sq, n = 0.0, 0
+    for fp, p in zip(paths, pts, strict=False):
+        if len(p):
+            d = fit.distances(fp.segs, p, 0.1)
+            sq += float((d**2).sum())
+            n += len(d)
+    return float(np.sqrt(sq / n)) if n else 0.0
+
+
+def _skeleton_rms(paths: list[FittedPath], skel: list[np.ndarray]) -> float:
+    if not paths or not skel:
+        return 0.0
+    allp = np.concatenate([fit.sample(fp.segs, 0.1) for fp in paths])
+    from scipy.spatial import cKDTree
+
+    d, _ = cKDTree(allp).query(np.concatenate(skel))
+    return float(np.sqrt(np.mean(d**2)))
+
+
+def _uv(p: np.ndarray, w: int, h: int) -> list[float]:
+    return [round(float(p[0]) / w, 9), round(1.0 - float(p[1]) / h, 9)]
+
+
+def _document(paths: list[FittedPath], width: int, height: int, opts: Options,
+              labels: np.ndarray | None) -> tuple[dict[str, Any], int]:
+    shapes, signs, widths, peaks = [], [], [], []
+    for fp in paths:
+        c, w, pk = profiles.normalized(fp.measured)
+        shapes.append(c)
+        signs.append(fp.sign)
+        widths.append(w)
+        peaks.append(pk)
+    clusters = profiles.cluster(shapes, signs)
+    prof_doc: dict[str, Any] = {}
+    for k, cl in enumerate(clusters):
+        wc = float(np.median([widths[i] for i in cl.members]))
+        poly = profiles.cluster_profile(cl, opts.profile_points, profiles.BLUR_PX / wc)
+        dc = float(np.median([peaks[i] for i in cl.members]))
+        name = ("groove" if cl.sign < 0 else "ridge") + f"-{k + 1}"
+        pts = [[round(float(x) * wc / width, 9), round(float(cl.sign * hh * dc), 9)] for x, hh in poly]
+        pts[0][1] = 0.0
+        pts[-1][1] = 0.0
+        prof_doc[name] = {"points": pts}
+        for i in cl.members:
+            paths[i].profile_id = name
+            paths[i].width = widths[i] / wc
+            paths[i].depth = peaks[i] / dc
+    uv_samples = [np.array([_uv(p, width, height) for p in fit.sample(fp.segs, 2.0)]) for fp in paths]
+    mats, mat_ids = materials.assign(uv_samples, labels)
+    out_paths = []
+    for k, fp in enumerate(paths):
+        segs = []
+        for s in fp.segs:
+            if s.ctrl is None:
+                segs.append({"kind": "line", "to": _uv(s.p1, width, height)})
+            else:
+                segs.append({"kind": "quad", "ctrl": _uv(s.ctrl, width, height), "to": _uv(s.p1, width, height)})
+        caps = {(False, False): "both", (True, False): "end", (False, True): "start", (True, True): "none"}[
+            (fp.chain.open_start, fp.chain.open_end)]
+        entry: dict[str, Any] = {
+            "id": ("g" if fp.sign < 0 else "r") + str(k + 1),
+            "start": _uv(fp.segs[0].p0, width, height),
+            "segments": segs,
+            "profile": fp.profile_id,
+            "material": mat_ids[k],
+            "width": round(max(fp.width, 1e-6), 6),
+            "depth": round(max(fp.depth, 1e-6), 6),
+            "caps": caps if not fp.chain.closed else "both",
+        }
+        if fp.chain.closed:
+            entry["closed"] = True
+        tp = fp.measured.taper if fp.measured is not None else None
+        if tp is not None:
+            entry["perturbation"] = {"kind": "taper", "start": round(tp.start, 4), "end": round(tp.end, 4)}
+        out_paths.append(entry)
+    doc = {
+        "format": "path-detail/paths",
+        "version": 1,
+        "materials": mats,
+        "profiles": prof_doc,
+        "paths": out_paths,
+    }
+    return doc, len(prof_doc)

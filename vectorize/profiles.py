@@ -1,0 +1,309 @@
+"""Step 4: cross-section profiles, widths, depths and tapers.
+
+For each fitted path the height relative to the base is sampled along its normals (every pixel along the
+path, every quarter pixel across, away from junctions and end caps), signed so that the feature is
+positive, and averaged (median) along the path into one cross-section. Where the path tapers (its centre
+depth changes linearly along it, as a crack that closes), every sample is first divided by its local scale
+``σ(s)`` -- offsets and heights alike, as ``docs/geometry.md``'s perturbation scales the profile -- so the
+average is the profile at ``σ = 1``, and the path gets a ``{"kind": "taper"}`` perturbation.
+
+A cross-section becomes a polyline of at most ``points`` points (least squares on the knot positions and
+heights, ends on the base at height 0), and knots that do not change it by more than ``SIMPLIFY_FRACTION``
+of its depth are removed. Similar cross-sections (RMS difference of the width- and depth-normalized curves
+below ``CLUSTER_RMS``) share one profile, scaled per path by ``width`` and ``depth``.
+
+Profile offsets follow paths.json: texture units, positive to the **left** of the path's direction in UV
+(v up), which in pixel coordinates (y down) is the direction ``(t_y, -t_x)`` for a tangent ``(t_x, t_y)``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import least_squares
+
+from .centerline import sample as sample_field
+from .fit import Seg
+
+SIMPLIFY_FRACTION = 0.03
+CLUSTER_RMS = 0.08
+#: a path is tapered when its centre depth falls by at least this fraction of its maximum along it...
+TAPER_DROP = 0.5
+#: ...and a line explains the depth along it this well (coefficient of determination).
+TAPER_R2 = 0.8
+STEP = 0.25
+#: the blur (px, Gaussian standard deviation) of a measured cross-section relative to the true profile:
+#: the pixel footprint (variance 1/12) and bilinear sampling (1/6) together.
+BLUR_PX = 0.5
+
+
+@dataclass
+class Taper:
+    """Linear scale along a path: ``start`` at s = 0, ``end`` at s = L (max 1)."""
+
+    start: float
+    end: float
+
+
+@dataclass
+class Measured:
+    """One path's measured cross-section (pixels across, texture units up, feature positive)."""
+
+    offsets: np.ndarray  # (k,) px, positive to the left (UV)
+    values: np.ndarray  # (k,) texture units, > 0 into the feature
+    left: float  # px, where the section leaves the base on the right/left (left < right)
+    right: float
+    peak: float  # texture units
+    taper: Taper | None
+    samples: int
+
+
+def detect_taper(s: np.ndarray, depth: np.ndarray, min_length: float) -> Taper | None:
+    """A linear taper of ``depth`` along arc length ``s`` (both ``(n,)``), or ``None``."""
+    ok = np.isfinite(depth)
+    s, depth = s[ok], depth[ok]
+    if len(s) < 8 or s[-1] - s[0] < min_length:
+        return None
+    a = np.polyfit(s, depth, 1)
+    pred = np.polyval(a, s)
+    ss_tot = float(((depth - depth.mean()) ** 2).sum())
+    if ss_tot <= 0:
+        return None
+    r2 = 1 - float(((depth - pred) ** 2).sum()) / ss_tot
+    length = float(s[-1] - s[0])
+    d0, d1 = float(np.polyval(a, s[0])), float(np.polyval(a, s[-1]))
+    top = max(d0, d1)
+    if top <= 0 or r2 < TAPER_R2 or abs(d1 - d0) < TAPER_DROP * top or length <= 0:
+        return None
+    return Taper(max(0.0, d0 / top), max(0.0, d1 / top))
+
+
+def zero_crossing(s: np.ndarray, depth: np.ndarray) -> tuple[float, float] | None:
+    """Arc lengths at which a line fitted to ``depth(s)`` reaches 0 beyond each end (NaN where it does
+    not), for extending a tapering crack to where it closes."""
+    ok = np.isfinite(depth)
+    if ok.sum() < 4:
+        return None
+    a = np.polyfit(s[ok], depth[ok], 1)
+    if abs(a[0]) < 1e-15:
+        return None
+    z = -a[1] / a[0]
+    return (z, float("nan")) if a[0] > 0 else (float("nan"), z)
+
+
+def path_samples(segs: list[Seg], spacing: float = 1.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Points, unit tangents (both ``(n, 2)`` px) and arc lengths ``(n,)`` along fitted segments."""
+    pts, tans, ss = [], [], []
+    s0 = 0.0
+    for seg in segs:
+        length = seg.length()
+        n = max(2, int(math.ceil(length / spacing)) + 1)
+        t = np.linspace(0, 1, n)
+        p = seg.at(t)
+        if seg.ctrl is None:
+            d = np.tile(seg.p1 - seg.p0, (n, 1))
+        else:
+            d = 2 * (1 - t)[:, None] * (seg.ctrl - seg.p0) + 2 * t[:, None] * (seg.p1 - seg.ctrl)
+        d = d / np.maximum(np.linalg.norm(d, axis=1, keepdims=True), 1e-12)
+        cum = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(p, axis=0), axis=1))])
+        pts.append(p[:-1])
+        tans.append(d[:-1])
+        ss.append(s0 + cum[:-1])
+        s0 += float(cum[-1])
+    if not pts:
+        return np.zeros((0, 2)), np.zeros((0, 2)), np.zeros(0)
+    last = segs[-1]
+    end_t = (last.p1 - (last.ctrl if last.ctrl is not None else last.p0))
+    end_t = end_t / max(np.linalg.norm(end_t), 1e-12)
+    return (np.concatenate(pts + [last.p1[None]]), np.concatenate(tans + [end_t[None]]),
+            np.concatenate(ss + [np.array([s0])]))
+
+
+def measure(segs: list[Seg], residual: np.ndarray, sign: float, half_width: float,
+            avoid: list[tuple[np.ndarray, float]], taper: bool = True) -> Measured | None:
+    """Average cross-section of a path.
+
+    ``residual (H, W)``: height minus base (texture units); ``sign``: -1 for grooves, +1 for ridges;
+    ``half_width``: the mask's half-width (px); ``avoid``: ``(point, radius)`` discs (junctions, isolated
+    ends) whose samples are left out.
+    """
+    p, t, s = path_samples(segs)
+    if len(p) < 2:
+        return None
+    keep = np.ones(len(p), bool)
+    for c, r in avoid:
+        keep &= np.linalg.norm(p - c, axis=1) > r
+    if keep.sum() < 3:  # a short path: take what there is
+        keep[:] = True
+    reach = STEP * math.ceil((2.5 * half_width + 3.0) / STEP)
+    offs = np.linspace(-reach, reach, int(round(2 * reach / STEP)) + 1)
+    n = np.stack([t[:, 1], -t[:, 0]], axis=1)
+    xy = p[:, None, :] + offs[None, :, None] * n[:, None, :]
+    v = sign * sample_field(residual, xy)
+    centre = np.abs(offs) <= max(1.0, 0.3 * half_width)
+    cdep = v[:, centre].max(axis=1)
+    tp = detect_taper(s[keep], cdep[keep], 6 * half_width) if taper else None
+    sig = np.ones(len(p))
+    if tp is not None:
+        length = float(s[-1]) if s[-1] > 0 else 1.0
+        sig = tp.start + (tp.end - tp.start) * s / length
+        keep &= sig >= 0.3
+        if keep.sum() < 3:
+            tp, sig, keep = None, np.ones(len(p)), np.ones(len(p), bool)
+    rows = v[keep]
+    sg = sig[keep]
+    if tp is not None:  # rescale each sample to sigma = 1
+        rows = np.stack([np.interp(offs * g, offs, r, left=0.0, right=0.0) / g for r, g in zip(rows, sg, strict=True)])
+    prof = np.median(rows, axis=0)
+    i0 = int(np.argmax(np.where(centre, prof, -np.inf)))
+    peak = float(prof[i0])
+    if not peak > 0:
+        return None
+    eps = 0.03 * peak
+    lo = i0
+    while lo > 0 and prof[lo - 1] > eps:
+        lo -= 1
+    hi = i0
+    while hi < len(offs) - 1 and prof[hi + 1] > eps:
+        hi += 1
+    left = _crossing(offs, prof, lo, -1, eps)
+    right = _crossing(offs, prof, hi, +1, eps)
+    return Measured(offs, prof, left, right, peak, tp, int(keep.sum()))
+
+
+def _crossing(offs: np.ndarray, prof: np.ndarray, i: int, side: int, eps: float) -> float:
+    j = i + side
+    if j < 0 or j >= len(offs):
+        return float(offs[i])
+    a, b = prof[i], prof[j]
+    f = (a - eps) / (a - b) if a != b else 0.0
+    return float(offs[i] + f * (offs[j] - offs[i]))
+
+
+def fit_polyline(x: np.ndarray, y: np.ndarray, left: float, right: float, points: int,
+                 blur: float = 0.0) -> np.ndarray:
+    """A polyline ``(k, 2)`` of at most ``points`` knots approximating ``y(x)`` (least squares), its ends
+    at height 0 near ``left`` and ``right``; knots that change it little are removed.
+
+    ``blur``: the standard deviation (units of ``x``) of the Gaussian the data were blurred with -- the
+    pixel footprint and the bilinear sampling, about ``BLUR_PX`` px -- so the polyline fitted is the one
+    that, blurred, matches the data: sharp V tips and walls come out sharp."""
+    points = max(3, int(points))
+    span = max(right - left, 1e-6)
+    sel = (x >= left - 0.25 * span) & (x <= right + 0.25 * span)
+    xs, ys = x[sel], y[sel]
+    k = points - 2
+    kx = left + span * (np.arange(1, k + 1) / (k + 1))
+    kh = np.interp(kx, x, y)
+    inc0 = np.diff(np.concatenate([[left], kx, [right]]))
+
+    def unpack(q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        x0 = q[0]
+        incs = np.exp(q[1 : k + 2])
+        px = x0 + np.concatenate([[0.0], np.cumsum(incs)])
+        ph = np.concatenate([[0.0], q[k + 2 :], [0.0]])
+        return px, ph
+
+    if blur > 0:
+        step = min(blur / 3.0, span / 60.0)
+        half = int(np.ceil(4 * blur / step))
+        kern = np.exp(-0.5 * (np.arange(-half, half + 1) * step / blur) ** 2)
+        kern /= kern.sum()
+        fine = np.arange(xs.min() - (half + 2) * step, xs.max() + (half + 2) * step, step)
+
+    def model(q: np.ndarray) -> np.ndarray:
+        px, ph = unpack(q)
+        if blur <= 0:
+            return np.interp(xs, px, ph, left=0.0, right=0.0)
+        return np.interp(xs, fine, np.convolve(np.interp(fine, px, ph, left=0.0, right=0.0), kern, mode="same"))
+
+    def resid(q: np.ndarray) -> np.ndarray:
+        return model(q) - ys
+
+    if blur > 0:  # the blurred data's extent is wider than the polyline's by about a standard deviation
+        inner = max(0.6 * span, span - 2 * blur)
+        left, kx = left + 0.5 * (span - inner), left + 0.5 * (span - inner) + inner * (np.arange(1, k + 1) / (k + 1))
+        inc0 = np.diff(np.concatenate([[left], kx, [left + inner]]))
+        kh = np.interp(kx, x, y) * 1.05
+    q0 = np.concatenate([[left], np.log(np.maximum(inc0, 1e-3 * span)), kh])
+    try:
+        sol = least_squares(resid, q0, method="trf", max_nfev=200 * len(q0), x_scale="jac")
+        px, ph = unpack(sol.x)
+    except ValueError:
+        px, ph = unpack(q0)
+    pts = np.stack([px, ph], axis=1)
+    return simplify(pts, SIMPLIFY_FRACTION * float(np.max(np.abs(ph))))
+
+
+def simplify(pts: np.ndarray, tol: float) -> np.ndarray:
+    """Remove interior knots whose removal moves the polyline by at most ``tol`` (vertically)."""
+    pts = pts.copy()
+    changed = True
+    while changed and len(pts) > 3:
+        changed = False
+        best, best_i = None, -1
+        for i in range(1, len(pts) - 1):
+            a, b, c = pts[i - 1], pts[i], pts[i + 1]
+            if c[0] - a[0] <= 1e-12:
+                dev = abs(b[1] - a[1])
+            else:
+                dev = abs(b[1] - (a[1] + (b[0] - a[0]) / (c[0] - a[0]) * (c[1] - a[1])))
+            if best is None or dev < best:
+                best, best_i = dev, i
+        if best is not None and best <= tol:
+            pts = np.delete(pts, best_i, axis=0)
+            changed = True
+    return pts
+
+
+@dataclass
+class Cluster:
+    """Paths sharing one profile: ``shape`` is the mean normalized curve on ``GRID``."""
+
+    members: list[int]
+    shape: np.ndarray
+    sign: float
+
+
+GRID = np.linspace(-1.0, 1.0, 81)
+
+
+def normalized(m: Measured) -> tuple[np.ndarray, float, float]:
+    """``(curve on GRID, width px, peak)``: offsets divided by the width, values by the peak."""
+    width = max(m.right - m.left, 1e-6)
+    return np.interp(GRID * width, m.offsets, m.values, left=0.0, right=0.0) / m.peak, width, m.peak
+
+
+def cluster(shapes: list[np.ndarray], signs: list[float], threshold: float = CLUSTER_RMS) -> list[Cluster]:
+    """Leader clustering of normalized curves (same sign only), in order of input."""
+    out: list[Cluster] = []
+    for i, (c, sg) in enumerate(zip(shapes, signs, strict=True)):
+        best, best_d = None, threshold
+        for cl in out:
+            if cl.sign != sg:
+                continue
+            d = float(np.sqrt(np.mean((cl.shape - c) ** 2)))
+            if d <= best_d:
+                best, best_d = cl, d
+        if best is None:
+            out.append(Cluster([i], c.copy(), sg))
+        else:
+            best.members.append(i)
+            best.shape = np.mean([shapes[j] for j in best.members], axis=0)
+    return out
+
+
+def cluster_profile(cl: Cluster, points: int, blur: float = 0.0) -> np.ndarray:
+    """The shared profile of a cluster in normalized units (offset / width, height / peak), feature
+    positive: a polyline with ends at 0."""
+    y = cl.shape
+    pos = y > 0.03
+    if not pos.any():
+        pos = y == y.max()
+    idx = np.nonzero(pos)[0]
+    lo, hi = idx[0], idx[-1]
+    left = _crossing(GRID, y, lo, -1, 0.03)
+    right = _crossing(GRID, y, hi, +1, 0.03)
+    return fit_polyline(GRID, y, left, right, points, blur)
