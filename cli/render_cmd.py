@@ -48,6 +48,8 @@ def render(
     light: Annotated[str | None, typer.Option("--light", help="AZIMUTH,ELEVATION of the light, degrees.")] = None,
     no_shadows: Annotated[bool, typer.Option("--no-shadows", help="Do not trace shadows (section 5.6).")] = False,
     generic: Annotated[bool, typer.Option("--generic", help="Force the all-on shader variant.")] = False,
+    samples: Annotated[int, typer.Option("--samples", min=1, max=1024, help="Samples per pixel "
+                                         "(stratified supersampling; 64 makes a converged reference).")] = 1,
     flat: Annotated[bool, typer.Option("--flat", help="Do not track the mesh's curvature along the ray.")] = False,
     aov: Annotated[str | None, typer.Option("--aov", help="Extra EXR buffers: depth,normal,feature.")] = None,
     frames: Annotated[int, typer.Option("--frames", min=1, help="Timed frames (median reported).")] = 5,
@@ -77,8 +79,8 @@ def render(
     camera = cam.orbit_camera(mesh.centre, mesh.radius, view_t, fov, (width, height))
     options = RenderOptions(shadows=not no_shadows, generic=generic, curved=False if flat else None)
     renderer = Renderer(mesh, (width, height), scene, options)
-    frame = renderer.render(camera, light_t)
-    timing = renderer.time(camera, light_t, frames=frames, warmup=warmup)
+    frame = renderer.render(camera, light_t, samples=samples)
+    timing = renderer.time(camera, light_t, frames=frames, warmup=warmup, samples_per_pixel=samples)
     error = renderer.ctx.error
     if error != "GL_NO_ERROR":
         raise UsageError(f"OpenGL reported {error} while rendering")
@@ -103,7 +105,7 @@ def render(
     table.add_row("variant", " ".join(f"{k}={v}" for k, v in defines.items()))
     table.add_row("image", f"{width}×{height} · view {view_t[0]:g},{view_t[1]:g},{view_t[2]:g} · "
                   f"light {light_t[0]:g},{light_t[1]:g}")
-    table.add_row("time", f"{timing.ms_per_frame:.2f} ms/frame (median of {timing.frames}, "
+    table.add_row("time", f"{timing.ms_per_frame:.2f} ms/frame ({samples} spp; median of {timing.frames}, "
                   f"{timing.warmup} warm-up) on {renderer.gl_renderer}")
     table.add_row("wrote", "\n".join(written))
     out.print(table)
@@ -122,6 +124,7 @@ def render(
         "view": list(view_t),
         "fov": fov,
         "light": list(light_t),
+        "samples": samples,
         "frames": timing.frames,
         "warmup": timing.warmup,
         "ms_per_frame": timing.ms_per_frame,

@@ -319,6 +319,7 @@ def _find_relations(els: Elements, scene: Scene, path_elems: list[list[int]]) ->
         ends.append((pi, ids[0], 0))
         ends.append((pi, ids[-1], 1))
     free = {(e, end) for _, e, end in ends}
+    end_profiles: dict[int, np.ndarray | None] = {}
     index = _CentrelineIndex(els)
     cap_rows: list[tuple[np.ndarray, int, int]] = []  # (end profile, ending element, end)
     for pi, e, end in ends:
@@ -338,7 +339,10 @@ def _find_relations(els: Elements, scene: Scene, path_elems: list[list[int]]) ->
         if caps == "none" or (caps == "start" and end == 1) or (caps == "end" and end == 0):
             stats["open_ends"] += 1
             continue
-        q = end_profile(els.profiles[els.profile[e]])
+        k = int(els.profile[e])
+        if k not in end_profiles:
+            end_profiles[k] = end_profile(els.profiles[k])
+        q = end_profiles[k]
         if q is None:
             els.warnings.append(f"paths[{pi}]: its profile has no usable end profile; the end is left open")
             stats["open_ends"] += 1
@@ -417,17 +421,20 @@ def _append_caps(els: Elements, rows: list[tuple[np.ndarray, int, int]]) -> list
     if not rows:
         return []
     new: dict[str, list] = {k: [] for k in ("p", "profile", "src", "s", "extent", "max_h", "min_h")}
+    stored: dict[int, int] = {}  # id(end profile) -> its index in els.profiles (end profiles are shared)
     for q, e, end in rows:
         x = els.p[e][2 * end]
         t_out = _end_tangent(els, e, end) * (1 if end == 1 else -1)
         d = np.array([t_out[1], -t_out[0]])  # beyond the end is the cap's left
         half = max(float(np.abs(els.profiles[els.profile[e]][:, 0]).max()), 1e-9)
         a, b = x - d * half, x + d * half
-        els.profiles.append(q)
+        if id(q) not in stored:
+            els.profiles.append(q)
+            stored[id(q)] = len(els.profiles) - 1
         k = els.perturbation[e]
         scale = perturbation_max(els.perturbations[k]) if k >= 0 else 1.0
         new["p"].append(np.stack([a, 0.5 * (a + b), b]))
-        new["profile"].append(len(els.profiles) - 1)
+        new["profile"].append(stored[id(q)])
         new["src"].append(e)
         new["s"].append(els.s1[e] if end == 1 else els.s0[e])
         new["extent"].append(max(half, float(np.abs(q[:, 0]).max())) * scale)

@@ -13,7 +13,9 @@ from .paths import Scene
 from .priorities import CellLists
 
 LAYOUT_VERSION = 1
-REF_LIMIT = 4096
+REF_LIMIT = 65536  # profile_ref + REF_LIMIT * material_ref < 2^24 (exact in float32)
+MATERIAL_LIMIT = 256  # material texels (two per material)
+PERTURBATION_LIMIT = 4095  # perturbation texels (12 bits in the flags)
 
 FLAG_ISOLATED, FLAG_MULTI, FLAG_SPECIAL, FLAG_CROSSING, FLAG_QUAD = 1, 2, 4, 8, 16
 EL_QUAD, EL_CAP = 1, 2
@@ -57,38 +59,80 @@ def _perturbation_texels(p: dict) -> list[list[float]]:
     return head + [vals[i : i + 4] for i in range(0, len(vals), 4)]
 
 
-def _crosses_in_cell(els: Elements, x: int, y: int, rect: tuple[float, float, float, float]) -> bool:
+def crossing_cells(els: Elements, lists: CellLists, nu: int, nv: int) -> np.ndarray:
+    """(c,) bool: the cell holds two elements of different paths that cross inside it (not at an end)."""
     from .grid import chords
 
-    sel = np.array([x, y])
-    a, b, _, owner = chords(els.p[sel], els.quad[sel])
-    pa, pb = a[owner == 0], b[owner == 0]
-    qa, qb = a[owner == 1], b[owner == 1]
-    for i in range(len(pa)):
-        r = pb[i] - pa[i]
-        for j in range(len(qa)):
-            s = qb[j] - qa[j]
-            den = r[0] * s[1] - r[1] * s[0]
-            if abs(den) < 1e-18:
-                continue
-            w = qa[j] - pa[i]
-            t = (w[0] * s[1] - w[1] * s[0]) / den
-            u = (w[0] * r[1] - w[1] * r[0]) / den
-            if 1e-9 < t < 1 - 1e-9 and 1e-9 < u < 1 - 1e-9:  # touching at an end is a junction
-                px, py = pa[i] + t * r
-                if rect[0] <= px <= rect[2] and rect[1] <= py <= rect[3]:
-                    return True
-    return False
+    out = np.zeros(len(lists.cells), dtype=bool)
+    multi = np.nonzero(lists.counts > 1)[0]
+    if len(multi) == 0:
+        return out
+    # all pairs (a < b in list position) of every multi-element cell
+    k = lists.counts[multi]
+    reps = k * (k - 1) // 2
+    cidx = np.repeat(multi, reps)
+    local = np.arange(reps.sum()) - np.repeat(np.cumsum(reps) - reps, reps)
+    kk = lists.counts[cidx]
+    # invert the triangular index: local -> (i, j) with i < j < kk
+    i = np.zeros_like(local)
+    rem = local.copy()
+    row = kk - 1
+    for _ in range(int(k.max())):
+        step = rem >= row
+        rem = np.where(step, rem - row, rem)
+        i = np.where(step, i + 1, i)
+        row = np.where(step, row - 1, row)
+        if not step.any():
+            break
+    j = i + 1 + rem
+    ea = lists.elem[lists.starts[cidx] + i]
+    eb = lists.elem[lists.starts[cidx] + j]
+    keep = (els.path[ea] != els.path[eb]) & ~els.cap[ea] & ~els.cap[eb]
+    cidx, ea, eb = cidx[keep], ea[keep], eb[keep]
+    if len(ea) == 0:
+        return out
+    a, b, _, owner = chords(els.p, els.quad)
+    order = np.argsort(owner, kind="stable")
+    a, b, owner = a[order], b[order], owner[order]
+    first = np.searchsorted(owner, np.arange(els.n))
+    nch = np.bincount(owner, minlength=els.n)
+    na, nb = nch[ea], nch[eb]
+    m = na * nb
+    pair = np.repeat(np.arange(len(ea)), m)
+    loc = np.arange(m.sum()) - np.repeat(np.cumsum(m) - m, m)
+    ca = first[ea[pair]] + loc // nb[pair]
+    cb = first[eb[pair]] + loc % nb[pair]
+    p, r = a[ca], b[ca] - a[ca]
+    q, t = a[cb], b[cb] - a[cb]
+    den = r[:, 0] * t[:, 1] - r[:, 1] * t[:, 0]
+    w = q - p
+    ok = np.abs(den) > 1e-18
+    safe = np.where(ok, den, 1.0)
+    tt = (w[:, 0] * t[:, 1] - w[:, 1] * t[:, 0]) / safe
+    uu = (w[:, 0] * r[:, 1] - w[:, 1] * r[:, 0]) / safe
+    # chords of the same element meet at their shared ends, so "inside" is strict only at the element's ends
+    ta = (ca - first[ea[pair]] + tt) / na[pair]
+    ub = (cb - first[eb[pair]] + uu) / nb[pair]
+    on_chords = ok & (tt >= 0) & (tt <= 1) & (uu >= 0) & (uu <= 1)
+    hit = on_chords & (ta > 1e-9) & (ta < 1 - 1e-9) & (ub > 1e-9) & (ub < 1 - 1e-9)
+    x = p + tt[:, None] * r
+    cell = lists.cells[cidx[pair]]
+    ci, cj = cell % nu, cell // nu
+    inside = (x[:, 0] >= ci / nu) & (x[:, 0] <= (ci + 1) / nu) & (x[:, 1] >= cj / nv) & (x[:, 1] <= (cj + 1) / nv)
+    out[np.unique(cidx[pair][hit & inside])] = True
+    return out
 
 
 def pack(scene: Scene, els: Elements, lists: CellLists, nu: int, nv: int) -> Packed:
-    """Lay out the textures. Raises ValueError if a section outgrows its 12-bit references."""
-    # sections that records refer to
+    """Lay out the textures. Raises ValueError if a section outgrows its references."""
     prof_off: list[int] = []
     prof_tex: list[list[float]] = []
+    prof_flags: list[int] = []
     for pts in els.profiles:
         prof_off.append(len(prof_tex))
-        prof_tex += _profile_texels(pts)
+        tex = _profile_texels(pts)
+        prof_flags.append(int(tex[0][1]))
+        prof_tex += tex
     mats = [scene.base_material] + [scene.materials[m] for m in els.material_ids]
     mat_tex = []
     for m in mats:
@@ -98,79 +142,96 @@ def pack(scene: Scene, els: Elements, lists: CellLists, nu: int, nv: int) -> Pac
     for p in els.perturbations:
         pert_off.append(len(pert_tex))
         pert_tex += _perturbation_texels(p)
-    if len(prof_tex) > REF_LIMIT or len(mat_tex) > REF_LIMIT or len(pert_tex) >= REF_LIMIT:
-        raise ValueError(
-            f"too many distinct profiles/materials/perturbations for the texture layout "
-            f"({len(prof_tex)}, {len(mat_tex)}, {len(pert_tex)} texels; each section holds {REF_LIMIT})"
-        )
+    for what, used, limit in (("profile", len(prof_tex), REF_LIMIT), ("material", len(mat_tex), MATERIAL_LIMIT),
+                              ("perturbation", len(pert_tex), PERTURBATION_LIMIT)):
+        if used > limit:
+            raise ValueError(f"too many distinct {what}s for the texture layout ({used} texels; the section "
+                             f"holds {limit}, docs/format.md)")
 
-    grid = np.zeros((nv, nu, 4), dtype=np.float32)
-    texels: list[list[float]] = [[0.0] * 4, [0.0] * 4]  # header, filled below
-    seen: dict[tuple, int] = {}
-    shared = 0
-    special_cells = 0
-    crossing_cells = 0
-    max_list = 0
-    cu, cv = 1.0 / nu, 1.0 / nv
-    for cell, lst in zip(lists.cells, lists.lists, strict=True):
-        key = tuple(lst)
-        off = seen.get(key)
-        if off is None:
-            off = len(texels)
-            seen[key] = off
-            for e, q1, q2 in lst:
-                texels += _record(els, e, q1, q2, prof_off, pert_off)
-        else:
-            shared += 1
-        j, i = divmod(int(cell), nu)
-        flags = 0
-        special = any(q1 or q2 for _, q1, q2 in lst) or bool(np.any(els.cap[[e for e, _, _ in lst]]))
-        if len(lst) == 1 and not special:
-            flags |= FLAG_ISOLATED
-        if len(lst) > 1:
-            flags |= FLAG_MULTI
-        if special:
-            flags |= FLAG_SPECIAL
-            special_cells += 1
-        if any(els.quad[e] for e, _, _ in lst):
-            flags |= FLAG_QUAD
-        if len(lst) > 1:
-            rect = (i * cu, j * cv, (i + 1) * cu, (j + 1) * cv)
-            real = [e for e, _, _ in lst if not els.cap[e]]
-            hit = False
-            for a_i, a in enumerate(real):
-                for b in real[a_i + 1 :]:
-                    if els.path[a] != els.path[b] and _crosses_in_cell(els, a, b, rect):
-                        hit = True
-                        break
-                if hit:
-                    break
-            if hit:
-                flags |= FLAG_CROSSING
-                crossing_cells += 1
-        max_list = max(max_list, len(lst))
-        hmax = max(float(els.max_h[e]) for e, _, _ in lst)
-        grid[j, i] = (off, len(lst), hmax, flags)
+    # deduplicate identical lists (element, q1, q2 per position)
+    nc = len(lists.cells)
+    packed_entries = np.stack([lists.elem, lists.q1, lists.q2], axis=1).astype(np.int64)
+    seen: dict[bytes, int] = {}
+    unique_of = np.empty(nc, dtype=np.int64)
+    uniq_cells: list[int] = []
+    for c in range(nc):
+        s0 = int(lists.starts[c])
+        kb = packed_entries[s0 : s0 + int(lists.counts[c])].tobytes()
+        u = seen.get(kb)
+        if u is None:
+            u = len(uniq_cells)
+            seen[kb] = u
+            uniq_cells.append(c)
+        unique_of[c] = u
+    uc = np.array(uniq_cells, dtype=np.int64)
+    ent = np.concatenate([np.arange(lists.starts[c], lists.starts[c] + lists.counts[c]) for c in uc]) if len(uc) \
+        else np.zeros(0, dtype=np.int64)
+    E = lists.elem[ent]
+    L = np.where(els.quad[E], 3, 2) if len(E) else np.zeros(0, dtype=np.int64)
+    rec_off = 2 + np.concatenate([[0], np.cumsum(L)[:-1]]) if len(E) else np.zeros(0, dtype=np.int64)
+    list_first = np.concatenate([[0], np.cumsum(lists.counts[uc])[:-1]]) if len(uc) else np.zeros(0, dtype=np.int64)
+    list_off = rec_off[list_first] if len(E) else np.zeros(0, dtype=np.int64)
+    n_list_tex = int(L.sum()) if len(E) else 0
 
-    profiles_start = len(texels)
-    texels += prof_tex
-    materials_start = len(texels)
-    texels += mat_tex
-    perturbations_start = len(texels)
-    texels += pert_tex
+    profiles_start = 2 + n_list_tex
+    materials_start = profiles_start + len(prof_tex)
+    perturbations_start = materials_start + len(mat_tex)
+    total = perturbations_start + len(pert_tex)
+    flat = np.zeros((total, 4), dtype=np.float64)
     h_top = float(els.max_h.max()) if els.n else 0.0
     h_min = float(els.min_h.min()) if els.n else 0.0
     max_points = max((len(p) for p in els.profiles), default=0)
     max_hits = max_points + 1 if max_points else 0
-    texels[0] = [float(LAYOUT_VERSION), float(profiles_start), float(materials_start), float(perturbations_start)]
-    texels[1] = [h_top, h_min, float(max_hits), float(els.n)]
-    total = len(texels)
+    flat[0] = (LAYOUT_VERSION, profiles_start, materials_start, perturbations_start)
+    flat[1] = (h_top, h_min, max_hits, els.n)
+    if len(E):
+        po = np.array(prof_off, dtype=np.int64)
+        pe = np.array([0] + [o + 1 for o in pert_off], dtype=np.int64)  # index k + 1: perturbation k
+        pk = els.perturbation[E]
+        flags = (np.where(els.quad[E], EL_QUAD, 0) | np.where(els.cap[E], EL_CAP, 0)
+                 | (lists.q1[ent] << 2) | (lists.q2[ent] << 7) | (pe[pk + 1] << 12))
+        refs = po[els.profile[E]] + REF_LIMIT * (2 * els.material[E])
+        flat[rec_off] = np.stack([flags, refs, els.s0[E], E], axis=1)
+        P = els.p[E]
+        q = els.quad[E]
+        g1 = np.where(q[:, None], np.concatenate([P[:, 0], P[:, 1]], axis=1),
+                      np.concatenate([P[:, 0], P[:, 2] - P[:, 0]], axis=1))
+        flat[rec_off + 1] = g1
+        qi = np.nonzero(q)[0]
+        flat[rec_off[qi] + 2] = np.stack([P[qi, 2, 0], P[qi, 2, 1], els.s1[E[qi]], np.zeros(len(qi))], axis=1)
+    if prof_tex:
+        flat[profiles_start:materials_start] = prof_tex
+    flat[materials_start:perturbations_start] = mat_tex
+    if pert_tex:
+        flat[perturbations_start:] = pert_tex
+
+    # per-cell grid texels
+    grid = np.zeros((nv, nu, 4), dtype=np.float32)
+    special_cells = crossing_n = max_list = 0
+    if nc:
+        cell_of_entry = np.repeat(np.arange(nc), lists.counts)
+        el = lists.elem
+        special = np.zeros(nc, dtype=bool)
+        np.logical_or.at(special, cell_of_entry, (lists.q1 != 0) | (lists.q2 != 0) | els.cap[el])
+        has_q = np.zeros(nc, dtype=bool)
+        np.logical_or.at(has_q, cell_of_entry, els.quad[el])
+        hmax = np.full(nc, -np.inf)
+        np.maximum.at(hmax, cell_of_entry, els.max_h[el])
+        cross = crossing_cells(els, lists, nu, nv)
+        flags = (np.where((lists.counts == 1) & ~special, FLAG_ISOLATED, 0)
+                 | np.where(lists.counts > 1, FLAG_MULTI, 0) | np.where(special, FLAG_SPECIAL, 0)
+                 | np.where(cross, FLAG_CROSSING, 0) | np.where(has_q, FLAG_QUAD, 0))
+        j, i = np.divmod(lists.cells, nu)
+        grid[j, i] = np.stack([list_off[unique_of], lists.counts, hmax, flags], axis=1)
+        special_cells = int(special.sum())
+        crossing_n = int(cross.sum())
+        max_list = int(lists.counts.max())
+
     w = max(1, math.ceil(math.sqrt(total)))
     h = math.ceil(total / w)
-    flat = np.zeros((w * h, 4), dtype=np.float64)
-    flat[:total] = np.asarray(texels, dtype=np.float64)
-    data = flat.astype(np.float32).reshape(h, w, 4)
-
+    data = np.zeros((w * h, 4), dtype=np.float32)
+    data[:total] = flat
+    data = data.reshape(h, w, 4)
     meta: dict[str, int | float | str] = {
         "format": "path-detail/textures",
         "version": LAYOUT_VERSION,
@@ -183,32 +244,20 @@ def pack(scene: Scene, els: Elements, lists: CellLists, nu: int, nv: int) -> Pac
         "has_special": int(special_cells > 0),
         "has_protrusion": int(h_top > 0),
         "has_perturbation": int(bool(els.perturbations)),
-        "has_crossing": int(crossing_cells > 0),
-        "has_non_height_field": int(any(int(_profile_texels(p)[0][1]) & 2 for p in els.profiles)),
+        "has_crossing": int(crossing_n > 0),
+        "has_non_height_field": int(any(f & 2 for f in prof_flags)),
         "max_list": max_list,
         "max_profile_points": max_points,
         "max_hits": max_hits,
         "elements": els.n,
     }
     stats = {
-        "cells_nonempty": len(lists.cells),
+        "cells_nonempty": nc,
         "special_cells": special_cells,
-        "crossing_cells": crossing_cells,
-        "shared_lists": shared,
+        "crossing_cells": crossing_n,
+        "shared_lists": nc - len(uc),
         "unresolved_relations": lists.unresolved,
         "relations": len(els.relations),
         "data_texels_used": total,
     }
     return Packed(grid=grid, data=data, meta=meta, stats=stats)
-
-
-def _record(els: Elements, e: int, q1: int, q2: int, prof_off: list[int], pert_off: list[int]) -> list[list[float]]:
-    k = int(els.perturbation[e])
-    flags = (EL_QUAD if els.quad[e] else 0) | (EL_CAP if els.cap[e] else 0) | (q1 << 2) | (q2 << 7)
-    flags |= (pert_off[k] + 1 if k >= 0 else 0) << 12
-    refs = prof_off[int(els.profile[e])] + REF_LIMIT * (2 * int(els.material[e]))
-    attr = [float(flags), float(refs), float(els.s0[e]), float(e)]
-    p = els.p[e]
-    if els.quad[e]:
-        return [attr, [*p[0], *p[1]], [p[2][0], p[2][1], float(els.s1[e]), 0.0]]
-    return [attr, [p[0][0], p[0][1], p[2][0] - p[0][0], p[2][1] - p[0][1]]]

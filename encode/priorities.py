@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .elements import Elements, Relation
+from .elements import CAP, TJUNCTION, Elements, Relation
 
 
 def pack_relation(side: int, kind: int, end: int) -> int:
@@ -30,11 +30,21 @@ def unpack_relation(q: int) -> tuple[int, int, int]:
 
 @dataclass
 class CellLists:
-    """Per non-empty cell: the ordered ``(element, q1, q2)`` list and the cell's flags."""
+    """The ordered cell lists, flattened: entries ``starts[c] : starts[c] + counts[c]`` belong to cell
+    ``cells[c]`` (flat index, ascending); ``elem``, ``q1``, ``q2`` are per entry, in list order."""
 
-    cells: np.ndarray  # (c,) flat cell indices with a list, ascending
-    lists: list[list[tuple[int, int, int]]]
+    cells: np.ndarray
+    starts: np.ndarray
+    counts: np.ndarray
+    elem: np.ndarray
+    q1: np.ndarray
+    q2: np.ndarray
     unresolved: int
+
+    def lists(self) -> list[list[tuple[int, int, int]]]:
+        """Per cell, ``[(element, q1, q2), ...]`` (for tests and tools)."""
+        return [list(zip(self.elem[s : s + c].tolist(), self.q1[s : s + c].tolist(), self.q2[s : s + c].tolist(),
+                         strict=True)) for s, c in zip(self.starts, self.counts, strict=True)]
 
 
 def _tag(rel: Relation, x: int) -> int:
@@ -44,28 +54,84 @@ def _tag(rel: Relation, x: int) -> int:
 
 
 def order_cells(cell_of: np.ndarray, elem_of: np.ndarray, els: Elements) -> CellLists:
-    """Build each cell's ordered list from ``(cell, element)`` pairs sorted by cell."""
-    by_pair: dict[tuple[int, int], list[Relation]] = defaultdict(list)
-    involved: set[int] = set()
-    for r in els.relations:
-        by_pair[(min(r.a, r.b), max(r.a, r.b))].append(r)
-        involved.update((r.a, r.b))
+    """Order every cell's list and assign ``q1``/``q2`` from ``(cell, element)`` pairs.
+
+    Lists follow the elements' path order with each cap beside the element it closes, which already
+    puts a path's corners and caps next to each other. Cells that hold both elements of any other
+    relation (an intersected end, a closed path's closing corner, a pair related twice) are ordered one by
+    one so the related elements become neighbours.
+    """
+    n = els.n
+    empty = np.zeros(0, dtype=np.int64)
     if len(cell_of) == 0:
-        return CellLists(np.zeros(0, dtype=np.int64), [], 0)
-    bounds = np.flatnonzero(np.diff(cell_of)) + 1
-    starts = np.concatenate([[0], bounds])
-    ends = np.concatenate([bounds, [len(cell_of)]])
-    lists: list[list[tuple[int, int, int]]] = []
+        return CellLists(empty, empty, empty, empty, empty, empty, 0)
+    key = 3 * np.arange(n, dtype=np.int64)
+    rels = els.relations
+    for r in rels:
+        if r.kind == CAP:
+            key[r.b] = 3 * r.a + (1 if r.a_end == 1 else -1)
+    order = np.lexsort((key[elem_of], cell_of))
+    cell, elem = cell_of[order], elem_of[order]
+    bounds = np.flatnonzero(np.diff(cell)) + 1
+    starts = np.concatenate([[0], bounds]).astype(np.int64)
+    counts = np.diff(np.concatenate([starts, [len(cell)]])).astype(np.int64)
+    cells = cell[starts]
+
+    # relation lookup by unordered pair
+    pair_key = np.array([min(r.a, r.b) * n + max(r.a, r.b) for r in rels], dtype=np.int64)
+    tag_a = np.array([pack_relation(r.a_side, r.kind, r.a_end) for r in rels], dtype=np.int64)
+    tag_b = np.array([pack_relation(r.b_side, r.kind, r.b_end) for r in rels], dtype=np.int64)
+    rel_a = np.array([r.a for r in rels], dtype=np.int64)
+    uniq, first_idx, cnt = np.unique(pair_key, return_index=True, return_counts=True)
+    sequential = np.array([abs(int(key[r.a]) - int(key[r.b])) in (1, 2, 3) and r.kind != TJUNCTION
+                           for r in rels], dtype=bool)
+    complex_rel = [i for i, r in enumerate(rels) if not sequential[i] or cnt[np.searchsorted(uniq, pair_key[i])] > 1]
+
+    q1 = np.zeros(len(elem), dtype=np.int64)
+    q2 = np.zeros(len(elem), dtype=np.int64)
+    if len(rels):
+        cell_index = np.repeat(np.arange(len(starts)), counts)
+        pos = np.arange(len(elem))
+        first = pos == starts[cell_index]
+        last = pos == starts[cell_index] + counts[cell_index] - 1
+
+        def lookup(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+            k = np.minimum(x, y) * n + np.maximum(x, y)
+            i = np.clip(np.searchsorted(uniq, k), 0, len(uniq) - 1)
+            hit = uniq[i] == k
+            j = first_idx[i]
+            return np.where(hit, np.where(rel_a[j] == x, tag_a[j], tag_b[j]), 0)
+
+        nxt = np.minimum(pos + 1, len(elem) - 1)
+        prv = np.maximum(pos - 1, 0)
+        q2 = np.where(last, 0, lookup(elem, elem[nxt]))
+        q1 = np.where(first, 0, lookup(elem, elem[prv]))
+
     unresolved = 0
-    for s, e in zip(starts, ends, strict=True):
-        members = [int(x) for x in elem_of[s:e]]
-        if len(members) == 1 or not involved.intersection(members):
-            lists.append([(x, 0, 0) for x in members])
-            continue
-        lst, lost = _order_one(members, by_pair)
-        unresolved += lost
-        lists.append(lst)
-    return CellLists(cell_of[starts], lists, unresolved)
+    if complex_rel:
+        by_elem = np.argsort(elem, kind="stable")
+        se = elem[by_elem]
+        cell_index = np.repeat(np.arange(len(starts)), counts)
+
+        def cells_of(x: int) -> np.ndarray:
+            lo, hi = np.searchsorted(se, x), np.searchsorted(se, x, side="right")
+            return cell_index[by_elem[lo:hi]]
+
+        todo = set()
+        for i in complex_rel:
+            r = rels[i]
+            todo.update(np.intersect1d(cells_of(r.a), cells_of(r.b)).tolist())
+        by_pair: dict[tuple[int, int], list[Relation]] = defaultdict(list)
+        for r in rels:
+            by_pair[(min(r.a, r.b), max(r.a, r.b))].append(r)
+        for c in sorted(todo):
+            s, k = int(starts[c]), int(counts[c])
+            lst, lost = _order_one(elem[s : s + k].tolist(), by_pair)
+            unresolved += lost
+            elem[s : s + k] = [x for x, _, _ in lst]
+            q1[s : s + k] = [a for _, a, _ in lst]
+            q2[s : s + k] = [b for _, _, b in lst]
+    return CellLists(cells, starts, counts, elem, q1, q2, unresolved)
 
 
 def _order_one(members: list[int], by_pair: dict[tuple[int, int], list[Relation]]) -> tuple[list, int]:

@@ -109,8 +109,15 @@ class Renderer:
         if name in self.program:
             self.program[name].value = value
 
-    def set_scene(self, camera: Camera, light: tuple[float, float]) -> None:
-        vp = camera.view_projection.astype(np.float32)
+    def set_scene(self, camera: Camera, light: tuple[float, float], jitter: tuple[float, float] = (0.0, 0.0)) -> None:
+        """Upload the camera and light; ``jitter`` shifts the image by a fraction of a pixel (x right, y down)."""
+        vp = camera.view_projection
+        if jitter != (0.0, 0.0):
+            shift = np.eye(4)
+            shift[0, 3] = 2.0 * jitter[0] / camera.width
+            shift[1, 3] = -2.0 * jitter[1] / camera.height
+            vp = shift @ vp
+        vp = vp.astype(np.float32)
         self.program["u_view_projection"].write(vp.T.copy().tobytes())
         self._set("u_eye", tuple(float(x) for x in camera.eye))
         self._set("u_light_dir", tuple(float(x) for x in direction(*light)))
@@ -129,12 +136,10 @@ class Renderer:
         self.fbo.use()
         self.ctx.enable(moderngl.DEPTH_TEST)
         self.ctx.disable(moderngl.CULL_FACE)
-        bg = self.options.background
         self.fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
         for k, tex in enumerate(self._textures):
             tex.use(location=k)
         self.vao.render(moderngl.TRIANGLES)
-        self._bg = bg
 
     def read(self) -> Frame:
         w, h = self.size
@@ -149,13 +154,26 @@ class Renderer:
         hit[empty] = (0.0, 0.0, -2.0, 0.0)
         return Frame(color, hit, normal, tnormal)
 
-    def render(self, camera: Camera, light: tuple[float, float]) -> Frame:
+    def render(self, camera: Camera, light: tuple[float, float], samples: int = 1) -> Frame:
+        """One frame. ``samples > 1``: the colour is the box-filtered mean of that many stratified
+        sub-pixel samples (plain supersampling); the AOVs stay point-sampled at the pixel centres."""
         self.set_scene(camera, light)
         self.draw()
-        return self.read()
+        frame = self.read()
+        if samples > 1:
+            acc = np.zeros_like(frame.color)
+            for jitter in subpixel_offsets(samples):
+                self.set_scene(camera, light, jitter)
+                self.draw()
+                acc += self.read().color
+            frame.color = acc / samples
+        return frame
 
-    def time(self, camera: Camera, light: tuple[float, float], frames: int = 7, warmup: int = 2) -> Timing:
-        """Median ms per frame over ``frames`` draws after ``warmup`` draws, ``ctx.finish()`` around each."""
+    def time(self, camera: Camera, light: tuple[float, float], frames: int = 7, warmup: int = 2,
+             samples_per_pixel: int = 1) -> Timing:
+        """Median ms per frame over ``frames`` draws after ``warmup`` draws, ``ctx.finish()`` around each
+        (a frame of ``samples_per_pixel`` > 1 is that many draws)."""
+        offsets = subpixel_offsets(samples_per_pixel) if samples_per_pixel > 1 else [(0.0, 0.0)]
         self.set_scene(camera, light)
         for _ in range(warmup):
             self.draw()
@@ -164,7 +182,10 @@ class Renderer:
         for _ in range(max(frames, 1)):
             self.ctx.finish()
             t0 = time.perf_counter()
-            self.draw()
+            for jitter in offsets:
+                if len(offsets) > 1:
+                    self.set_scene(camera, light, jitter)
+                self.draw()
             self.ctx.finish()
             samples.append((time.perf_counter() - t0) * 1e3)
         return Timing(frames=len(samples), warmup=warmup, ms_per_frame=statistics.median(samples),
@@ -181,6 +202,23 @@ class Renderer:
         for obj in (*self._textures, *self._targets, self._depth, self.fbo, self.vao, self._vbo,
                     self._ibo, self.program):
             obj.release()
+
+
+def subpixel_offsets(n: int) -> list[tuple[float, float]]:
+    """``n`` stratified sub-pixel offsets in (−0.5, 0.5)²: a k×k grid when ``n = k²``, else a
+    Hammersley set (deterministic, so renders are reproducible)."""
+    k = int(round(n**0.5))
+    if k * k == n:
+        return [((i + 0.5) / k - 0.5, (j + 0.5) / k - 0.5) for j in range(k) for i in range(k)]
+    out = []
+    for i in range(n):
+        x, f, b = 0.0, 0.5, i
+        while b:
+            x += f * (b & 1)
+            b >>= 1
+            f *= 0.5
+        out.append(((i + 0.5) / n - 0.5, x + 0.5 / n - 0.5))
+    return out
 
 
 _PARKING: dict[int, moderngl.Framebuffer] = {}

@@ -52,6 +52,8 @@ class Chain:
     half_width: float = 1.0
     #: per point: depth at the centreline (texture units, positive into the feature)
     depth: np.ndarray | None = None
+    #: per point: the cross-section's area (texture units x px); its square root is linear in a taper
+    area: np.ndarray | None = None
     #: lateral offset (px) at which the cross-section falls to half its centre depth
     x50: float = float("nan")
 
@@ -78,12 +80,13 @@ def refine(points: np.ndarray, depth: np.ndarray, half: np.ndarray, iterations: 
     """Move each point ``(n, 2)`` px to the depth centroid across the feature.
 
     ``depth`` ``(H, W)``: positive into the feature; ``half``: per point half-width estimate (px).
-    Returns ``(points, centre_depth, x50)``: refined points, the depth at each, and the half-depth lateral
-    offset of the cross-section (px, NaN where it was not found).
+    Returns ``(points, centre_depth, x50, area)``: refined points, the depth at each, the half-depth
+    lateral offset of the cross-section (px, NaN where it was not found), and the cross-section's area
+    (depth x px; blur does not change it, and its square root is linear in a taper's scale).
     """
     p = points.astype(float).copy()
     if len(p) == 0:
-        return p, np.zeros(0), np.zeros(0)
+        return p, np.zeros(0), np.zeros(0), np.zeros(0)
     reach = 0.5 * math.ceil(2.0 * float(np.clip(np.max(half) * 1.6 + 2.0, 3.0, 40.0)))
     offs = np.linspace(-reach, reach, int(round(4 * reach)) + 1)
     centre = len(offs) // 2
@@ -102,7 +105,8 @@ def refine(points: np.ndarray, depth: np.ndarray, half: np.ndarray, iterations: 
     d = np.where(np.abs(offs)[None, :] <= lim, sample(depth, xy), 0.0)
     cdep = d[:, centre]
     x50 = _half_offset(d, offs, centre)
-    return p, cdep, x50
+    area = np.maximum(d, 0.0).sum(axis=1) * (offs[1] - offs[0])
+    return p, cdep, x50, area
 
 
 def _run(d: np.ndarray, centre: int, level: np.ndarray) -> np.ndarray:
@@ -194,6 +198,7 @@ def build_chains(g: Graph, depth: np.ndarray, shape: tuple[int, int]) -> list[Ch
     # --- refine every edge's points ---------------------------------------------------------------
     ref: dict[int, np.ndarray] = {}
     refined_depth: dict[int, np.ndarray] = {}
+    refined_area: dict[int, np.ndarray] = {}
     x50s: dict[int, np.ndarray] = {}
     hw_edge: dict[int, float] = {}
     for e in g.edges.values():
@@ -206,13 +211,15 @@ def build_chains(g: Graph, depth: np.ndarray, shape: tuple[int, int]) -> list[Ch
             if nid in junctions and len(xy):
                 r = JUNCTION_REACH * node_hw[nid] + 1.5
                 keep &= np.linalg.norm(xy - g.nodes[nid].xy, axis=1) > r
-        p, cd, x50 = refine(xy, depth, np.maximum(hw, 1.0))
-        p, cd, x50 = p[keep], cd[keep], x50[keep]
+        p, cd, x50, ar = refine(xy, depth, np.maximum(hw, 1.0))
+        p, cd, x50, ar = p[keep], cd[keep], x50[keep], ar[keep]
         closed = e.a == e.b and e.a not in junctions
         ps = _smooth_resample(p, closed=closed) if len(p) >= 2 else p
         ref[e.id] = ps
         refined_depth[e.id] = np.interp(np.linspace(0, 1, len(ps)), np.linspace(0, 1, max(len(cd), 1)),
                                         cd if len(cd) else np.zeros(1))
+        refined_area[e.id] = np.interp(np.linspace(0, 1, len(ps)), np.linspace(0, 1, max(len(ar), 1)),
+                                       ar if len(ar) else np.zeros(1))
         x50s[e.id] = x50
     # --- junction positions -------------------------------------------------------------------------
     branch_dir: dict[tuple[int, int], np.ndarray] = {}  # (edge, side) -> direction away from the node
@@ -266,7 +273,7 @@ def build_chains(g: Graph, depth: np.ndarray, shape: tuple[int, int]) -> list[Ch
     chains: list[Chain] = []
 
     def follow(eid: int, side: int) -> Chain:
-        pts, deps, nodes, hws, xs = [], [], [], [], []
+        pts, deps, nodes, hws, xs, ars = [], [], [], [], [], []
         start = g.edges[eid].a if side == 0 else g.edges[eid].b
         first = start
         closed = False
@@ -277,6 +284,7 @@ def build_chains(g: Graph, depth: np.ndarray, shape: tuple[int, int]) -> list[Ch
             dd = refined_depth[eid] if side == 0 else refined_depth[eid][::-1]
             pts.append(p)
             deps.append(dd)
+            ars.append(refined_area[eid] if side == 0 else refined_area[eid][::-1])
             hws.append(hw_edge[eid])
             xs.append(x50s[eid])
             other = e.b if side == 0 else e.a
@@ -288,15 +296,17 @@ def build_chains(g: Graph, depth: np.ndarray, shape: tuple[int, int]) -> list[Ch
             nodes.append(other)
             pts.append(g.nodes[other].xy[None, :])
             deps.append(np.full(1, np.nan))
+            ars.append(np.full(1, np.nan))
             eid, side = nxt
         allp = np.concatenate([q for q in pts if len(q)]) if any(len(q) for q in pts) else np.zeros((0, 2))
         alld = np.concatenate([q for q in deps if len(q)]) if allp.size else np.zeros(0)
+        alla = np.concatenate([q for q in ars if len(q)]) if allp.size else np.zeros(0)
         xv = np.concatenate(xs)
         xv = xv[np.isfinite(xv)]
         x50 = float(np.median(xv)) if len(xv) else float("nan")
         if closed:
             return Chain(allp, None, None, True, nodes + [first], half_width=float(np.median(hws)), depth=alld,
-                         x50=x50)
+                         x50=x50, area=alla)
         sp, ep = g.nodes[first].xy, g.nodes[end].xy
         if first not in junctions:
             sp = allp[0] if len(allp) else sp
@@ -304,7 +314,9 @@ def build_chains(g: Graph, depth: np.ndarray, shape: tuple[int, int]) -> list[Ch
             ep = allp[-1] if len(allp) else ep
         allp = np.concatenate([sp[None], allp, ep[None]])
         alld = np.concatenate([[np.nan], alld, [np.nan]])
-        return Chain(allp, first, end, False, nodes, half_width=float(np.median(hws)), depth=alld, x50=x50)
+        alla = np.concatenate([[np.nan], alla, [np.nan]])
+        return Chain(allp, first, end, False, nodes, half_width=float(np.median(hws)), depth=alld, x50=x50,
+                     area=alla)
 
     for eid, e in g.edges.items():
         for side, nid in ((0, e.a), (1, e.b)):
@@ -318,7 +330,8 @@ def build_chains(g: Graph, depth: np.ndarray, shape: tuple[int, int]) -> list[Ch
         if e.a == e.b and e.a not in junctions:  # an isolated loop
             p = ref[eid]
             if len(p) >= 4:
-                chains.append(Chain(p, None, None, True, half_width=hw_edge[eid], depth=refined_depth[eid]))
+                chains.append(Chain(p, None, None, True, half_width=hw_edge[eid], depth=refined_depth[eid],
+                                    area=refined_area[eid]))
             used.add(eid)
         else:  # a cycle of through pairings
             chains.append(follow(eid, 0))
@@ -340,6 +353,8 @@ def _dedupe(ch: Chain) -> None:
     ch.points = ch.points[keep]
     if ch.depth is not None and len(ch.depth) == len(keep):
         ch.depth = ch.depth[keep]
+    if ch.area is not None and len(ch.area) == len(keep):
+        ch.area = ch.area[keep]
 
 
 def _place_ends(ch: Chain, depth: np.ndarray, shape: tuple[int, int], junctions: set[int]) -> None:
@@ -352,7 +367,7 @@ def _place_ends(ch: Chain, depth: np.ndarray, shape: tuple[int, int], junctions:
         if node in junctions:
             continue
         if not at_start:
-            ch.points, ch.depth = ch.points[::-1], ch.depth[::-1]
+            ch.points, ch.depth, ch.area = ch.points[::-1], ch.depth[::-1], ch.area[::-1]
         # the skeleton's last half-width curls toward the corners of the end: drop it
         p, dep = ch.points, ch.depth
         s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(p, axis=0), axis=1))])
@@ -360,6 +375,7 @@ def _place_ends(ch: Chain, depth: np.ndarray, shape: tuple[int, int], junctions:
         cut = max(1, min(cut, len(p) - 3))
         p = np.concatenate([p[:1], p[cut:]])
         dep = np.concatenate([dep[:1], dep[cut:]])
+        ar = np.concatenate([ch.area[:1], ch.area[cut:]])
         s2 = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(p[1:], axis=0), axis=1))])
         inner = p[1:][s2 <= 3.0 * ch.half_width + 4.0]
         if len(inner) < 2:
@@ -388,9 +404,9 @@ def _place_ends(ch: Chain, depth: np.ndarray, shape: tuple[int, int], junctions:
             ch.open_start, ch.open_end = (True, ch.open_end) if at_start else (ch.open_start, True)
         p[0] = new
         if at_start:
-            ch.points, ch.depth = p, dep
+            ch.points, ch.depth, ch.area = p, dep, ar
         else:
-            ch.points, ch.depth = p[::-1], dep[::-1]
+            ch.points, ch.depth, ch.area = p[::-1], dep[::-1], ar[::-1]
 
 
 def _border_hit(p: np.ndarray, d: np.ndarray, w: int, h: int, reach: float) -> np.ndarray | None:

@@ -113,7 +113,9 @@ def _fits(p: np.ndarray, i: int, j: int, tol: float) -> Seg | None:
     if len(pts) < 4:
         return None
     c, err = fit_quad(pts)
-    if err > tol:
+    chord = float(np.linalg.norm(b - a))
+    # a control point far off the chord is a hairpin or a degenerate fit, never a stroke
+    if err > tol or not np.isfinite(c).all() or np.linalg.norm(c - 0.5 * (a + b)) > 1.5 * max(chord, 1e-9):
         return None
     return _maybe_line(Seg(a.copy(), b.copy(), c), tol)
 

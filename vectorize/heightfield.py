@@ -35,7 +35,7 @@ DEFAULT_SCALE = 0.05
 #: images larger than this (either side, px) are downsampled, with a warning.
 DEFAULT_MAX_SIZE = 4096
 #: grooves (ridges) are ignored when their amplitude is below this fraction of the ridges' (grooves').
-RELATIVE_FLOOR = 0.12
+RELATIVE_FLOOR = 0.25
 #: Rec. 709 luminance weights.
 LUMA = (0.2126, 0.7152, 0.0722)
 
@@ -165,10 +165,14 @@ def base_surface(h: np.ndarray, window: int, sigma: float = 0.0) -> np.ndarray:
     quantum = (hi - lo) / 255.0
     q = np.round((h - lo) / quantum).astype(np.uint8)
     base = (lo + cv2.medianBlur(q, k).astype(np.float32) * quantum).astype(np.float32)
-    s_nc = max(1.0, k / 4.0)
-    for _ in range(2):
+    s_nc = max(1.0, k / 6.0)
+    for _ in range(5):
         r = h - base
-        quiet = (np.abs(r) <= max(4.0 * sigma, 1.5 * quantum)).astype(np.float32)
+        # features are narrow, the base's error is smooth: tell them apart on the high-passed residual
+        hp = r - cv2.GaussianBlur(r, (0, 0), s_nc, borderType=cv2.BORDER_REFLECT)
+        amp = float(np.percentile(np.abs(hp), 99.9)) if hp.size >= 1000 else float(np.abs(hp).max())
+        quiet = (np.abs(hp) <= max(4.0 * sigma, 0.15 * amp, 1.5 * quantum)).astype(np.float32)
+        quiet = cv2.erode(quiet, np.ones((3, 3), np.uint8))  # keep off the features' shoulders
         num = cv2.GaussianBlur(r * quiet, (0, 0), s_nc, borderType=cv2.BORDER_REFLECT)
         den = cv2.GaussianBlur(quiet, (0, 0), s_nc, borderType=cv2.BORDER_REFLECT)
         base = base + np.where(den > 0.05, num / np.maximum(den, 1e-6), 0.0).astype(np.float32)

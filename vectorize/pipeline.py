@@ -177,8 +177,10 @@ def vectorize_heights(h: np.ndarray, opts: Options | None = None, labels: np.nda
         low = fld.thresholds["grooves" if fp.sign < 0 else "ridges"][0]
         if m is None or length < opts.min_length or m.peak < 0.5 * low or m.right - m.left <= 0.5:
             continue
+        if m.right - m.left > 6.0 * fp.chain.half_width + 6.0:  # not a stroke: a blob or a base step
+            continue
         keep.append(fp)
-    fitted = keep
+    fitted = _drop_shoulders(keep)
     doc, n_profiles = _document(fitted, width, height, opts, labels)
     t = stage("document", t)
     seconds = time.perf_counter() - t_all
@@ -220,10 +222,10 @@ def vectorize_heights(h: np.ndarray, opts: Options | None = None, labels: np.nda
 
 def _extend_taper(ch: Chain, junctions: set[int]) -> None:
     """A chain whose depth falls linearly toward an isolated end is extended to where it reaches 0."""
-    if ch.closed or ch.depth is None or len(ch.points) < 8:
+    if ch.closed or ch.area is None or len(ch.points) < 8:
         return
     s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(ch.points, axis=0), axis=1))])
-    d = ch.depth.copy()
+    d = np.sqrt(np.maximum(ch.area, 0.0))
     tp = profiles.detect_taper(s[1:-1], d[1:-1], 6 * ch.half_width)
     if tp is None:
         return
@@ -232,17 +234,68 @@ def _extend_taper(ch: Chain, junctions: set[int]) -> None:
         return
     z_start, z_end = z
     length = float(s[-1])
-    hw = ch.half_width
     if np.isfinite(z_end) and ch.end_node not in junctions and not ch.open_end and length < z_end < length * 1.5:
-        k = max(2, min(len(ch.points) - 1, int(3 * hw)))
-        dvec = ch.points[-2] - ch.points[-1 - k]
-        dvec /= max(np.linalg.norm(dvec), 1e-9)
-        ch.points[-1] = ch.points[-2] + (z_end - s[-2]) * dvec
+        extra = _extrapolate(ch.points[:-1], z_end - s[-2], ch.half_width)
+        ch.points = np.concatenate([ch.points[:-1], extra])
+        ch.depth = np.concatenate([ch.depth[:-1], np.full(len(extra), np.nan)])
+        ch.area = np.concatenate([ch.area[:-1], np.full(len(extra), np.nan)])
     if np.isfinite(z_start) and ch.start_node not in junctions and not ch.open_start and -0.5 * length < z_start < 0:
-        k = max(2, min(len(ch.points) - 1, int(3 * hw)))
-        dvec = ch.points[1] - ch.points[k]
-        dvec /= max(np.linalg.norm(dvec), 1e-9)
-        ch.points[0] = ch.points[1] + (s[1] - z_start) * dvec
+        extra = _extrapolate(ch.points[:0:-1], s[1] - z_start, ch.half_width)[::-1]
+        ch.points = np.concatenate([extra, ch.points[1:]])
+        ch.depth = np.concatenate([np.full(len(extra), np.nan), ch.depth[1:]])
+        ch.area = np.concatenate([np.full(len(extra), np.nan), ch.area[1:]])
+
+
+def _extrapolate(p: np.ndarray, extra: float, hw: float) -> np.ndarray:
+    """Points continuing the end of ``p (n, 2)`` by ``extra`` px along a parabola fitted to its last
+    stretch (so a curved crack keeps curving), every px; the last is the new end."""
+    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(p[::-1], axis=0), axis=1))])
+    tail = p[::-1][s <= max(12.0, 8.0 * hw)][::-1]
+    if len(tail) < 4:
+        tail = p[-4:]
+    c = tail[-1]
+    d = tail[-1] - tail[0]
+    d = d / max(np.linalg.norm(d), 1e-9)
+    n = np.array([-d[1], d[0]])
+    x, y = (tail - c) @ d, (tail - c) @ n
+    a = np.polyfit(x, y, 2) if len(tail) >= 5 else np.array([0.0, *np.polyfit(x, y, 1)])
+    xs = np.linspace(0.0, extra * 1.2, max(2, int(extra * 1.2 * 4)))
+    ys = np.polyval(a, xs) - np.polyval(a, 0.0)
+    pts = c + xs[:, None] * d + ys[:, None] * n
+    arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))])
+    k = max(1, int(np.searchsorted(arc, extra)))
+    out = pts[1 : k + 1]
+    step = max(1, int(round(len(out) / max(1.0, extra))))
+    return np.concatenate([out[:-1:step], out[-1:]]) if len(out) > 1 else out
+
+
+#: a path of one side that runs within reach of a path of the other side for this fraction of its length
+#: is that path's shoulder (a lip, or the base estimate's error beside it), and is dropped.
+SHOULDER_FRACTION = 0.6
+
+
+def _drop_shoulders(paths: list[FittedPath]) -> list[FittedPath]:
+    """Drop ridges that hug a groove (and grooves that hug a ridge), keeping the stronger side."""
+    from scipy.spatial import cKDTree
+
+    sides = {sg: [fp for fp in paths if fp.sign == sg] for sg in (-1.0, 1.0)}
+    if not sides[-1.0] or not sides[1.0]:
+        return paths
+    amp = {sg: float(np.median([fp.measured.peak for fp in fs])) for sg, fs in sides.items()}
+    strong = -1.0 if amp[-1.0] >= amp[1.0] else 1.0
+    pts = [fit.sample(fp.segs, 1.0) for fp in sides[strong]]
+    reach = np.concatenate([np.full(len(p), fp.measured.right - fp.measured.left) for p, fp in
+                            zip(pts, sides[strong], strict=True)])
+    tree = cKDTree(np.concatenate(pts))
+    out = list(sides[strong])
+    for fp in sides[-strong]:
+        q = fit.sample(fp.segs, 1.0)
+        d, i = tree.query(q)
+        near = d <= reach[i] + (fp.measured.right - fp.measured.left) * 0.5 + 2.0
+        if near.mean() < SHOULDER_FRACTION:
+            out.append(fp)
+    order = {id(fp): k for k, fp in enumerate(paths)}
+    return sorted(out, key=lambda fp: order[id(fp)])
 
 
 def _snap_junctions(paths: list[FittedPath], g: skeleton.Graph) -> None:
@@ -342,7 +395,8 @@ def _document(paths: list[FittedPath], width: int, height: int, opts: Options,
     prof_doc: dict[str, Any] = {}
     for k, cl in enumerate(clusters):
         wc = float(np.median([widths[i] for i in cl.members]))
-        poly = profiles.cluster_profile(cl, opts.profile_points, profiles.BLUR_PX / wc)
+        blur = float(np.median([paths[i].measured.blur for i in cl.members]))
+        poly = profiles.cluster_profile(cl, opts.profile_points, blur / wc)
         dc = float(np.median([peaks[i] for i in cl.members]))
         name = ("groove" if cl.sign < 0 else "ridge") + f"-{k + 1}"
         pts = [[round(float(x) * wc / width, 9), round(float(cl.sign * hh * dc), 9)] for x, hh in poly]

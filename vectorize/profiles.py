@@ -33,6 +33,10 @@ CLUSTER_RMS = 0.08
 TAPER_DROP = 0.5
 #: ...and a line explains the depth along it this well (coefficient of determination).
 TAPER_R2 = 0.8
+#: a taper scale below this at a path's end is 0 (the crack closes there).
+TAPER_ZERO = 0.1
+#: samples of a tapered path with a smaller scale are left out of its cross-section (blur dominates them).
+TAPER_MIN_SCALE = 0.6
 STEP = 0.25
 #: the blur (px, Gaussian standard deviation) of a measured cross-section relative to the true profile:
 #: the pixel footprint (variance 1/12) and bilinear sampling (1/6) together.
@@ -58,6 +62,8 @@ class Measured:
     peak: float  # texture units
     taper: Taper | None
     samples: int
+    #: the blur (px at scale 1) of the averaged section: BLUR_PX, divided by the mean scale of a taper
+    blur: float = 0.5
 
 
 def detect_taper(s: np.ndarray, depth: np.ndarray, min_length: float) -> Taper | None:
@@ -77,7 +83,9 @@ def detect_taper(s: np.ndarray, depth: np.ndarray, min_length: float) -> Taper |
     top = max(d0, d1)
     if top <= 0 or r2 < TAPER_R2 or abs(d1 - d0) < TAPER_DROP * top or length <= 0:
         return None
-    return Taper(max(0.0, d0 / top), max(0.0, d1 / top))
+    a0, a1 = max(0.0, d0 / top), max(0.0, d1 / top)
+    # a crack extended to where it closes ends at 0, up to the fit's noise
+    return Taper(0.0 if a0 < TAPER_ZERO else a0, 0.0 if a1 < TAPER_ZERO else a1)
 
 
 def zero_crossing(s: np.ndarray, depth: np.ndarray) -> tuple[float, float] | None:
@@ -143,13 +151,14 @@ def measure(segs: list[Seg], residual: np.ndarray, sign: float, half_width: floa
     xy = p[:, None, :] + offs[None, :, None] * n[:, None, :]
     v = sign * sample_field(residual, xy)
     centre = np.abs(offs) <= max(1.0, 0.3 * half_width)
-    cdep = v[:, centre].max(axis=1)
-    tp = detect_taper(s[keep], cdep[keep], 6 * half_width) if taper else None
+    # the square root of the cross-section's area is linear in the scale, and blur does not change it
+    lin = np.sqrt(np.maximum(v, 0.0).sum(axis=1) * STEP)
+    tp = detect_taper(s[keep], lin[keep], 6 * half_width) if taper else None
     sig = np.ones(len(p))
     if tp is not None:
         length = float(s[-1]) if s[-1] > 0 else 1.0
         sig = tp.start + (tp.end - tp.start) * s / length
-        keep &= sig >= 0.3
+        keep &= sig >= TAPER_MIN_SCALE
         if keep.sum() < 3:
             tp, sig, keep = None, np.ones(len(p)), np.ones(len(p), bool)
     rows = v[keep]
@@ -170,7 +179,8 @@ def measure(segs: list[Seg], residual: np.ndarray, sign: float, half_width: floa
         hi += 1
     left = _crossing(offs, prof, lo, -1, eps)
     right = _crossing(offs, prof, hi, +1, eps)
-    return Measured(offs, prof, left, right, peak, tp, int(keep.sum()))
+    blur = BLUR_PX / float(np.mean(sg)) if tp is not None else BLUR_PX
+    return Measured(offs, prof, left, right, peak, tp, int(keep.sum()), blur)
 
 
 def _crossing(offs: np.ndarray, prof: np.ndarray, i: int, side: int, eps: float) -> float:
@@ -228,13 +238,22 @@ def fit_polyline(x: np.ndarray, y: np.ndarray, left: float, right: float, points
         inc0 = np.diff(np.concatenate([[left], kx, [left + inner]]))
         kh = np.interp(kx, x, y) * 1.05
     q0 = np.concatenate([[left], np.log(np.maximum(inc0, 1e-3 * span)), kh])
+    ymax = max(float(np.max(np.abs(ys))), 1e-30)
+    lo_b = np.concatenate([[left - span], np.full(k + 1, np.log(1e-4 * span)), np.full(k, -2 * ymax)])
+    hi_b = np.concatenate([[right], np.full(k + 1, np.log(2 * span)), np.full(k, 2 * ymax)])
+    q0 = np.clip(q0, lo_b + 1e-12 * np.abs(lo_b), hi_b - 1e-12 * np.abs(hi_b))
     try:
-        sol = least_squares(resid, q0, method="trf", max_nfev=200 * len(q0), x_scale="jac")
+        sol = least_squares(resid, q0, bounds=(lo_b, hi_b), method="trf", max_nfev=200 * len(q0), x_scale="jac")
         px, ph = unpack(sol.x)
     except ValueError:
         px, ph = unpack(q0)
+    px = np.clip(px, x.min(), x.max())
     pts = np.stack([px, ph], axis=1)
-    return simplify(pts, SIMPLIFY_FRACTION * float(np.max(np.abs(ph))))
+    pts = pts[np.concatenate([[True], np.diff(px) > 1e-9])] if len(pts) > 2 else pts
+    if len(pts) < 3 or not np.any(np.abs(pts[:, 1]) > 0):
+        return np.array([[left, 0.0], [0.5 * (left + right), float(np.max(y))], [right, 0.0]])
+    pts[0, 1] = pts[-1, 1] = 0.0
+    return simplify(pts, SIMPLIFY_FRACTION * float(np.max(np.abs(pts[:, 1]))))
 
 
 def simplify(pts: np.ndarray, tol: float) -> np.ndarray:

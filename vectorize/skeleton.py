@@ -215,7 +215,7 @@ def clean(g: Graph, min_length: float) -> None:
         # degree-2 nodes
         for nid in list(g.nodes):
             inc = g.incident(nid)
-            if len(inc) == 2 and inc[0] != inc[1]:
+            if len(inc) == 2 and g.degree(nid) == 2:
                 _dissolve(g, nid, inc)
                 changed = True
         # short isolated chains and lone nodes

@@ -371,9 +371,9 @@ def with_base(case: Case, kind: str = "tilt", amount: float = 1.0) -> Case:
     d = max(abs(x) for x in case.depths())
     yy, xx = np.mgrid[0 : case.height, 0 : case.width] + 0.5
     if kind == "tilt":
-        base = (0.6 * xx / case.width + 0.4 * yy / case.height - 0.5) * 6 * d * amount
+        base = (0.6 * xx / case.width + 0.4 * yy / case.height - 0.5) * 4 * d * amount
     else:
-        base = (np.sin(2 * np.pi * xx / case.width * 1.3) * np.cos(2 * np.pi * yy / case.height * 0.9)) * 2 * d * amount
+        base = (np.sin(2 * np.pi * xx / case.width * 1.1) * np.cos(2 * np.pi * yy / case.height * 0.8)) * 1.5 * d * amount
     return Case(case.name + "-" + kind, case.width, case.height, case.doc, case.junctions, case.ends, case.curved,
                 base=base)
 

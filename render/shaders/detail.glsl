@@ -201,8 +201,12 @@ DetailHit detail_shade(vec2 uv, vec3 p, vec3 t, vec3 b, vec3 n, vec3 view, vec3 
         kl = kappa.x * lt.x * lt.x + kappa.y * lt.y * lt.y;
 #endif
         Trace sh = trace_detail(start, u_h_top, -lt, kl);
+        // shadowed where the light reaches a different facet first (section 5.6): the same element's
+        // facet (same record, same facet normal) or the same point means lit
         float tol = 2e-5 + 2e-3 / float(max(u_grid_size.x, u_grid_size.y));
-        if (sh.found && distance(sh.pos, tr.pos) > tol) lit = 0.0;
+        bool same_facet = int(sh.info.w) == int(tr.info.w)
+            && abs(dot(normalize(sh.info.xyz), normalize(tr.info.xyz))) > 0.999;
+        if (sh.found && !same_facet && distance(sh.pos, tr.pos) > tol) lit = 0.0;
     }
 #endif
     hit.color = blinn_phong(m, nw, l, view, lit);

@@ -1,0 +1,173 @@
+"""The detail shader against the CPU reference solid (``encode.solid``), per pixel, on a catalogue of
+scenes from docs/geometry.md, at views from straight down to grazing; plus variant equivalence,
+shadows and numerical robustness."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from helpers import line_path, scene_doc
+from render_reference import reference
+
+from path_detail.encode.encoder import encode_scene
+from path_detail.encode.paths import parse_scene
+from path_detail.encode.solid import Solid
+from path_detail.render.camera import orbit_camera
+from path_detail.render.detail import _as_detail
+from path_detail.render.mesh import load_mesh
+from path_detail.render.renderer import Renderer, RenderOptions
+
+SAMPLES = Path(__file__).resolve().parents[2] / "samples"
+W, D = 0.02, 0.015
+H_TOL = 1e-4  # texture units: hit heights agree this closely...
+H_AGREE = 0.995  # ...on at least this fraction of the pixels
+ID_AGREE = 0.99  # feature ids (edges of facets may pick a neighbour)
+
+PROFILES = {
+    "v": {"points": [[-W, 0.0], [0.0, -D], [W, 0.0]]},
+    "deep": {"points": [[-W, 0.0], [0.0, -3 * D], [W, 0.0]]},
+    "letter": {"points": [[-0.012, 0.0], [-0.012, 0.01], [0.012, 0.01], [0.012, 0.0]]},
+    "lips": {"points": [[-0.03, 0.0], [-0.02, 0.004], [-0.01, 0.0], [0.0, -0.012], [0.01, 0.0],
+                        [0.02, 0.004], [0.03, 0.0]]},
+    "overhang": {"points": [[-0.01, 0.0], [-0.022, -0.012], [0.022, -0.012], [0.01, 0.0]]},
+    "onesided": {"points": [[0.0, 0.0], [0.0, -0.014], [0.024, 0.0]]},
+}
+
+
+def quad_path(start, ctrl, to, **kw):
+    return {"start": list(start), "segments": [{"kind": "quad", "ctrl": list(ctrl), "to": list(to)}],
+            "profile": kw.pop("profile", "v"), **kw}
+
+
+CATALOGUE = {
+    "isolated": ([line_path((0.2, 0.5), (0.8, 0.5), caps="none")], (0.5, 0.5)),
+    "curved": ([quad_path((0.3, 0.4), (0.5, 0.75), (0.7, 0.4), caps="none")], (0.5, 0.55)),
+    "parallel": ([line_path((0.2, 0.5), (0.8, 0.5), caps="none"),
+                  line_path((0.2, 0.545), (0.8, 0.545), caps="none")], (0.5, 0.52)),
+    "x_crossing": ([line_path((0.3, 0.3), (0.7, 0.7), caps="none"),
+                    line_path((0.3, 0.7), (0.7, 0.3), caps="none")], (0.5, 0.5)),
+    "t_junction": ([line_path((0.2, 0.5), (0.8, 0.5), caps="none"),
+                    line_path((0.5, 0.8), (0.5, 0.5), profile="deep", caps="none")], (0.5, 0.55)),
+    "isolated_ends": ([line_path((0.4, 0.5), (0.6, 0.5))], (0.5, 0.5)),
+    "l_corner": ([line_path((0.3, 0.4), (0.55, 0.4), (0.55, 0.7), caps="none")], (0.52, 0.45)),
+    "acute_corner": ([line_path((0.3, 0.4), (0.6, 0.4), (0.4, 0.55), caps="none")], (0.5, 0.45)),
+    "letters": ([line_path((0.4, 0.4), (0.4, 0.6), (0.55, 0.6), profile="letter")], (0.47, 0.52)),
+    "groove_through_letter": ([line_path((0.5, 0.35), (0.5, 0.65), profile="letter", caps="none"),
+                               line_path((0.35, 0.5), (0.65, 0.5), caps="none")], (0.5, 0.5)),
+    "lips": ([line_path((0.3, 0.5), (0.7, 0.5), profile="lips")], (0.55, 0.5)),
+    "overhang": ([line_path((0.2, 0.5), (0.8, 0.5), profile="overhang", caps="none")], (0.5, 0.5)),
+    "one_sided": ([line_path((0.35, 0.35), (0.65, 0.35), (0.65, 0.65), profile="onesided", caps="none")],
+                  (0.6, 0.4)),
+    "crack": ([line_path((0.3, 0.45), (0.5, 0.55), (0.7, 0.48), caps="start",
+                         perturbation={"kind": "taper", "start": 1.0, "end": 0.0})], (0.5, 0.5)),
+    "sine_curve": ([quad_path((0.3, 0.5), (0.5, 0.7), (0.7, 0.5), caps="none",
+                              perturbation={"kind": "sine", "amplitude": 0.3, "period": 0.15})], (0.5, 0.57)),
+}
+
+VIEWS = {"down": (10.0, 90.0, 0.6), "oblique": (25.0, 40.0, 0.6), "low": (200.0, 12.0, 0.6),
+         "grazing": (70.0, 1.0, 0.6)}
+
+
+@pytest.fixture(scope="module")
+def plane():
+    return load_mesh(SAMPLES / "plane.obj")
+
+
+def _encode(paths):
+    scene = parse_scene(scene_doc(paths, profiles=PROFILES)).scene
+    res = encode_scene(scene)
+    return res, _as_detail(res.encoded, "test")
+
+
+def _camera(plane, focus, view, size=40):
+    centre = np.array([2 * focus[0] - 1, 0.0, 1 - 2 * focus[1]])
+    return orbit_camera(centre, 0.25, view, 35.0, (size, size))
+
+
+def _render(ctx, plane, detail, cam, **options):
+    r = Renderer(plane, (cam.width, cam.height), detail, RenderOptions(**options), ctx=ctx)
+    frame = r.render(cam, (60.0, 50.0))
+    defines = r.defines
+    r.release()
+    return frame, defines
+
+
+def _compare(frame, ref):
+    covered = ref.hit & (frame.hit[..., 3] > 0)
+    dh = np.abs(frame.hit[..., 0] - ref.h)
+    h_ok = (dh[covered] < H_TOL).mean()
+    ids = frame.hit[..., 2].astype(np.int64)
+    id_ok = (ids[covered] == ref.feature[covered]).mean()
+    return covered, h_ok, id_ok, dh
+
+
+@pytest.mark.parametrize("view", list(VIEWS))
+@pytest.mark.parametrize("name", list(CATALOGUE))
+def test_shader_matches_reference(ctx, plane, name, view):
+    paths, focus = CATALOGUE[name]
+    res, detail = _encode(paths)
+    cam = _camera(plane, focus, VIEWS[view])
+    frame, _ = _render(ctx, plane, detail, cam, shadows=False)
+    for arr in (frame.color, frame.hit, frame.normal, frame.tnormal):
+        assert np.isfinite(arr).all()
+    ref = reference(Solid(res.elements), cam)
+    covered, h_ok, id_ok, dh = _compare(frame, ref)
+    assert covered.sum() > 0.5 * covered.size
+    assert (ref.h[covered] < -1e-6).any() or (ref.h[covered] > 1e-6).any(), "the view misses the feature"
+    assert h_ok >= H_AGREE, f"{name}/{view}: heights agree on {h_ok:.4f}, worst {dh[covered].max():.2e}"
+    assert id_ok >= ID_AGREE, f"{name}/{view}: feature ids agree on {id_ok:.4f}"
+
+
+def test_isolated_groove_straight_down_is_the_profile(ctx, plane):
+    res, detail = _encode(CATALOGUE["isolated"][0])
+    cam = _camera(plane, (0.5, 0.5), (0.0, 90.0, 0.3), size=64)
+    frame, _ = _render(ctx, plane, detail, cam, shadows=False)
+    ref = reference(Solid(res.elements), cam)
+    # across the groove, the hit height is the V profile of the lateral offset
+    v = ref.uv[..., 1]
+    expected = np.where(np.abs(v - 0.5) < W, -D * (1 - np.abs(v - 0.5) / W), 0.0)
+    m = ref.hit
+    np.testing.assert_allclose(frame.hit[..., 0][m], expected[m], atol=2e-6)
+    assert set(np.unique(frame.hit[..., 2][m])) == {-1.0, 0.0}
+
+
+@pytest.mark.parametrize("name", ["isolated", "t_junction", "letters", "sine_curve"])
+def test_specialized_and_generic_give_the_same_pixels(ctx, plane, name):
+    paths, focus = CATALOGUE[name]
+    _, detail = _encode(paths)
+    cam = _camera(plane, focus, VIEWS["oblique"])
+    a, da = _render(ctx, plane, detail, cam)
+    b, db = _render(ctx, plane, detail, cam, generic=True)
+    assert da != db
+    np.testing.assert_allclose(a.color, b.color, atol=1e-5)
+    np.testing.assert_array_equal(a.hit[..., 2], b.hit[..., 2])
+    np.testing.assert_allclose(a.hit[..., 0], b.hit[..., 0], atol=1e-6)
+
+
+def test_variant_defines_follow_the_scene(ctx, plane):
+    _, detail = _encode(CATALOGUE["isolated"][0])
+    _, defines = _render(ctx, plane, detail, _camera(plane, (0.5, 0.5), VIEWS["down"], 8), shadows=False)
+    assert defines["HAS_DETAIL"] == 1
+    assert defines["HAS_QUADRATIC"] == 0 and defines["HAS_CSG"] == 0
+    assert defines["HAS_PROTRUSION"] == 0 and defines["HAS_PERTURBATION"] == 0
+    assert defines["VARIANT_SHADOWS"] == 0 and defines["CONFIG_MAX_HITS"] == 4
+    _, detail = _encode(CATALOGUE["sine_curve"][0] + CATALOGUE["letters"][0])
+    _, defines = _render(ctx, plane, detail, _camera(plane, (0.5, 0.5), VIEWS["down"], 8))
+    assert defines["HAS_QUADRATIC"] == 1 and defines["HAS_PERTURBATION"] == 1
+    assert defines["HAS_PROTRUSION"] == 1 and defines["HAS_CSG"] == 1
+
+
+def test_shadows_darken_inside_a_groove_only_where_the_light_is_blocked(ctx, plane):
+    """A deep groove lit from the side: part of its floor is shadowed; the base far away is not."""
+    _, detail = _encode([line_path((0.2, 0.5), (0.8, 0.5), profile="deep", caps="none")])
+    cam = _camera(plane, (0.5, 0.5), (0.0, 90.0, 0.3), size=48)
+    lit, _ = _render(ctx, plane, detail, cam, shadows=False)
+    sh, _ = _render(ctx, plane, detail, cam, shadows=True)
+    base = lit.hit[..., 2] == -1
+    np.testing.assert_allclose(sh.color[base], lit.color[base], atol=1e-6)  # nothing blocks the base
+    darker = (sh.color[..., :3].sum(-1) < lit.color[..., :3].sum(-1) - 1e-3) & ~base
+    assert darker.any()
+    # the light (azimuth 60, elevation 50) comes from +u+v... in world; one wall is in shadow, not both
+    assert darker.sum() < (~base).sum()
