@@ -23,7 +23,6 @@ import numpy as np
 from path_detail.encode.encoder import encode_scene
 from path_detail.encode.paths import parse_scene
 
-
 WIDTHS = (0.5, 0.75, 1.0, 1.25, 1.5, 2.0)  # engravings use a few tool widths
 
 

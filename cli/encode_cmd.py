@@ -5,8 +5,9 @@ from __future__ import annotations
 from pathlib import Path
 
 import typer
-from path_detail.encode import tolerances as tol
 from rich.table import Table
+
+from path_detail.encode import tolerances as tol
 
 from .common import console, handles_errors, out, write_report
 

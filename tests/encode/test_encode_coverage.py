@@ -9,6 +9,7 @@ from __future__ import annotations
 import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
+
 from path_detail.encode.decode import decode
 from path_detail.encode.elements import bezier
 from path_detail.encode.encoder import encode_scene

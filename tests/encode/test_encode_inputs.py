@@ -7,8 +7,10 @@ import subprocess
 import sys
 
 import pytest
-from helpers import line_path, scene_doc
+
 from path_detail.encode.paths import InputError, load_scene, parse_scene
+
+from helpers import line_path, scene_doc
 
 GOOD = scene_doc([line_path((0.1, 0.5), (0.9, 0.5))])
 

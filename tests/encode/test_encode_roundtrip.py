@@ -6,11 +6,13 @@ import json
 
 import numpy as np
 import pytest
-from helpers import SAMPLES, line_path, scene_doc
+
 from path_detail.encode.decode import decode
 from path_detail.encode.encoder import encode_file, encode_scene
 from path_detail.encode.exr import EncodedReadError, read_encoded, write_encoded
 from path_detail.encode.paths import SCHEMA_FILE, json_schema, parse_scene
+
+from helpers import SAMPLES, line_path, scene_doc
 
 SAMPLE_FILES = sorted(SAMPLES.glob("*.paths.json"))
 

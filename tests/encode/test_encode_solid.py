@@ -4,10 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from helpers import line_path, scene_doc
 
 from path_detail.encode.paths import parse_scene
 from path_detail.encode.solid import Solid, height_map
+
+from helpers import line_path, scene_doc
 
 W, D = 0.02, 0.015  # the default V profile of helpers.scene_doc
 

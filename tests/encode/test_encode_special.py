@@ -4,12 +4,14 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from helpers import line_path, scene_doc
+
 from path_detail.encode.decode import decode
 from path_detail.encode.elements import CAP, CORNER, SIDE_BOTH, SIDE_LEFT, SIDE_RIGHT, TJUNCTION
 from path_detail.encode.encoder import encode_scene
 from path_detail.encode.pack import FLAG_CROSSING, FLAG_ISOLATED, FLAG_SPECIAL
 from path_detail.encode.paths import parse_scene
+
+from helpers import line_path, scene_doc
 
 
 def _encode(paths, grid=20, **kw):

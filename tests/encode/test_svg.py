@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+
 from path_detail.encode.paths import InputError
 from path_detail.encode.svg import (
     MATERIALS,
