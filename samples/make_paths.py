@@ -134,8 +134,76 @@ def cracks():
             "paths": paths}
 
 
+def overhang():
+    # a dovetail groove: wider below the surface than at its mouth (not a height field)
+    under = {"points": [[-0.012, 0.0], [-0.022, -0.016], [0.022, -0.016], [0.012, 0.0]]}
+    return {**HEADER, "profiles": {"dovetail": under, "v": v_groove(0.015, 0.012)},
+            "paths": [{"start": [0.1, 0.35], "segments": [line(0.9, 0.35)], "profile": "dovetail", "caps": "none"},
+                      {"start": [0.1, 0.65], "segments": [quad(0.5, 0.95, 0.9, 0.65)], "profile": "dovetail"},
+                      {"start": [0.5, 0.1], "segments": [line(0.5, 0.9)], "profile": "v"}]}
+
+
+def scratches():
+    # scratches with a complex profile (raised lips beside a W-shaped cut), for the sphere
+    prof = {"points": [[-0.012, 0.0], [-0.009, 0.0025], [-0.006, 0.0], [-0.003, -0.006], [0.0, -0.003],
+                       [0.003, -0.007], [0.006, 0.0], [0.009, 0.002], [0.012, 0.0]]}
+    paths = []
+    import random
+
+    rnd = random.Random(7)
+    for _ in range(9):
+        u0, v0 = rnd.uniform(0.05, 0.8), rnd.uniform(0.3, 0.7)
+        du, dv = rnd.uniform(0.1, 0.2), rnd.uniform(-0.12, 0.12)
+        paths.append({"start": [u0, v0], "segments": [quad(u0 + du / 2, v0 + dv / 2 + rnd.uniform(-0.03, 0.03),
+                                                             u0 + du, v0 + dv)],
+                      "profile": "scratch", "width": rnd.uniform(0.6, 1.2),
+                      "perturbation": {"kind": "sampled", "values": [0.0, 0.8, 1.0, 0.9, 0.0]}})
+    return {**HEADER, "base_material": {"diffuse": [0.55, 0.56, 0.6], "specular": [0.6, 0.6, 0.6], "shininess": 80},
+            "profiles": {"scratch": prof}, "paths": paths}
+
+
+def rings():
+    # grooves around a cylinder (u wraps: open ends on the seam) and flutes along it
+    paths = [{"start": [0.0, v], "segments": [line(1.0, v)], "profile": "v", "caps": "none"}
+             for v in (0.2, 0.5, 0.8)]
+    paths += [{"start": [u, 0.25], "segments": [line(u, 0.45)], "profile": "v", "width": 0.7}
+              for u in (0.125, 0.375, 0.625, 0.875)]
+    return {**HEADER, "profiles": {"v": v_groove(0.012, 0.009)}, "paths": paths}
+
+
+def ornament():
+    """An engraved ornament (spirals, arcs, a border): the truth behind samples/ornament.png."""
+    paths = []
+    # border (a closed square with rounded corners made of quadratics)
+    a, b, r = 0.08, 0.92, 0.06
+    paths.append({"start": [a + r, a], "closed": True, "profile": "engrave", "segments": [
+        line(b - r, a), quad(b, a, b, a + r), line(b, b - r), quad(b, b, b - r, b), line(a + r, b),
+        quad(a, b, a, b - r), line(a, a + r), quad(a, a, a + r, a)]})
+    # four spirals of quadratics
+    for cx, cy, sgn in ((0.3, 0.3, 1), (0.7, 0.3, -1), (0.3, 0.7, -1), (0.7, 0.7, 1)):
+        def spiral(k, cx=cx, cy=cy, sgn=sgn):
+            t = k / 12 * 2.2 * math.pi
+            rr = 0.025 + 0.13 * k / 12
+            return cx + rr * math.cos(sgn * t), cy + rr * math.sin(sgn * t)
+
+        segs = []
+        for k in range(12):
+            p0, pm, p2 = spiral(k), spiral(k + 0.5), spiral(k + 1)
+            # the control point that makes the quadratic pass through the spiral's midpoint
+            ctrl = (2 * pm[0] - 0.5 * (p0[0] + p2[0]), 2 * pm[1] - 0.5 * (p0[1] + p2[1]))
+            segs.append(quad(*ctrl, *p2))
+        paths.append({"start": list(spiral(0)), "segments": segs, "profile": "engrave"})
+    # a central diamond joining the spirals' ends
+    paths.append({"start": [0.5, 0.38], "closed": True, "profile": "engrave", "width": 0.8,
+                  "segments": [line(0.62, 0.5), line(0.5, 0.62), line(0.38, 0.5)]})
+    return {**HEADER, "profiles": {"engrave": v_groove(0.008, 0.008)}, "paths": paths}
+
+
 SCENES = {"bricks": bricks, "crossing": crossing, "square": square, "one-sided": one_sided,
-          "curve": curve, "letters": letters, "cracks": cracks}
+          "curve": curve, "letters": letters, "cracks": cracks, "overhang": overhang, "scratches": scratches,
+          "rings": rings, "ornament": ornament}
+#: sidecars: ``<model>.paths.json`` next to ``<model>.obj`` is what ``path-detail render <model>.obj`` draws
+SIDECARS = {"plane": "bricks", "cylinder": "rings", "sphere": "scratches", "blob_nouv": "cracks"}
 
 
 def _rounded(x):
@@ -148,9 +216,31 @@ def _rounded(x):
     return x
 
 
+def write_ornament_map(size: int = 512) -> None:
+    """The ornament as an artist's displacement map: 16-bit PNG, mid-level 0.5, 0.05 texture units per
+    full range (the vectorizer's defaults), rasterized exactly from docs/geometry.md."""
+    import numpy as np
+    import OpenImageIO as oiio
+
+    from path_detail.encode.paths import parse_scene
+    from path_detail.encode.solid import height_map
+
+    scene = parse_scene(_rounded(ornament())).scene
+    hm = height_map(scene, size, size, supersample=3)
+    value = np.clip(0.5 + hm / 0.05, 0.0, 1.0)
+    out = oiio.ImageOutput.create(str(HERE / "ornament.png"))
+    spec = oiio.ImageSpec(size, size, 1, oiio.UINT16)
+    out.open(str(HERE / "ornament.png"), spec)
+    out.write_image(np.round(value * 65535).astype(np.uint16)[..., None])
+    out.close()
+
+
 def main() -> None:
     for name, fn in SCENES.items():
         (HERE / f"{name}.paths.json").write_text(json.dumps(_rounded(fn()), indent=1) + "\n")
+    for model, scene in SIDECARS.items():
+        (HERE / f"{model}.paths.json").write_text(json.dumps(_rounded(SCENES[scene]()), indent=1) + "\n")
+    write_ornament_map()
 
 
 if __name__ == "__main__":

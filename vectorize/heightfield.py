@@ -166,12 +166,14 @@ def base_surface(h: np.ndarray, window: int, sigma: float = 0.0) -> np.ndarray:
     q = np.round((h - lo) / quantum).astype(np.uint8)
     base = (lo + cv2.medianBlur(q, k).astype(np.float32) * quantum).astype(np.float32)
     s_nc = max(1.0, k / 6.0)
-    for _ in range(5):
+    # coarse to fine: first only the clearly featureless pixels (robust to a large initial error), then
+    # all but the features, so that faint features (a crack's thin end) stay out of the base
+    for frac in (0.15, 0.15, 0.08, 0.03, 0.03):
         r = h - base
         # features are narrow, the base's error is smooth: tell them apart on the high-passed residual
         hp = r - cv2.GaussianBlur(r, (0, 0), s_nc, borderType=cv2.BORDER_REFLECT)
         amp = float(np.percentile(np.abs(hp), 99.9)) if hp.size >= 1000 else float(np.abs(hp).max())
-        quiet = (np.abs(hp) <= max(4.0 * sigma, 0.15 * amp, 1.5 * quantum)).astype(np.float32)
+        quiet = (np.abs(hp) <= max(4.0 * sigma, frac * amp, 1.5 * quantum)).astype(np.float32)
         quiet = cv2.erode(quiet, np.ones((3, 3), np.uint8))  # keep off the features' shoulders
         num = cv2.GaussianBlur(r * quiet, (0, 0), s_nc, borderType=cv2.BORDER_REFLECT)
         den = cv2.GaussianBlur(quiet, (0, 0), s_nc, borderType=cv2.BORDER_REFLECT)

@@ -155,7 +155,7 @@ def vectorize_heights(h: np.ndarray, opts: Options | None = None, labels: np.nda
                     if len(e.pixels)]
         if opts.taper:
             for ch in chains:
-                _extend_taper(ch, jn)
+                _extend_taper(ch, jn, depth, fld.sigma)
         t = stage("centerline", t)
         start = len(fitted)
         for ch in chains:
@@ -220,8 +220,14 @@ def vectorize_heights(h: np.ndarray, opts: Options | None = None, labels: np.nda
 # --- helpers --------------------------------------------------------------------------------------------
 
 
-def _extend_taper(ch: Chain, junctions: set[int]) -> None:
-    """A chain whose depth falls linearly toward an isolated end is extended to where it reaches 0."""
+#: a tapering chain is extended to where its depth reaches 0 when that lies within this many times its
+#: measured length beyond its end (a crack whose thin end fell below the mask's threshold).
+TAPER_REACH = 2.5
+
+
+def _extend_taper(ch: Chain, junctions: set[int], depth: np.ndarray, sigma: float) -> None:
+    """A chain whose depth falls linearly toward an isolated end is extended to where it reaches 0, if
+    the data along the extension still lie below the base (``depth`` positive into the feature)."""
     if ch.closed or ch.area is None or len(ch.points) < 8:
         return
     s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(ch.points, axis=0), axis=1))])
@@ -234,13 +240,28 @@ def _extend_taper(ch: Chain, junctions: set[int]) -> None:
         return
     z_start, z_end = z
     length = float(s[-1])
-    if np.isfinite(z_end) and ch.end_node not in junctions and not ch.open_end and length < z_end < length * 1.5:
+    lim = length * (1.0 + TAPER_REACH)
+
+    def plausible(extra: np.ndarray) -> bool:
+        first = extra[: max(2, len(extra) // 2)]
+        t = np.gradient(first, axis=0)
+        t /= np.maximum(np.linalg.norm(t, axis=1, keepdims=True), 1e-9)
+        n = np.stack([-t[:, 1], t[:, 0]], axis=1)
+        offs = np.linspace(-2.0, 2.0, 9)
+        d = centerline.sample(depth, first[:, None, :] + offs[None, :, None] * n[:, None, :]).max(axis=1)
+        return bool(np.median(d) > max(2.0 * sigma, 0.0))
+
+    if np.isfinite(z_end) and ch.end_node not in junctions and not ch.open_end and length < z_end < lim:
         extra = _extrapolate(ch.points[:-1], z_end - s[-2], ch.half_width)
+        if not plausible(extra):
+            return
         ch.points = np.concatenate([ch.points[:-1], extra])
         ch.depth = np.concatenate([ch.depth[:-1], np.full(len(extra), np.nan)])
         ch.area = np.concatenate([ch.area[:-1], np.full(len(extra), np.nan)])
-    if np.isfinite(z_start) and ch.start_node not in junctions and not ch.open_start and -0.5 * length < z_start < 0:
+    if np.isfinite(z_start) and ch.start_node not in junctions and not ch.open_start and length - lim < z_start < 0:
         extra = _extrapolate(ch.points[:0:-1], s[1] - z_start, ch.half_width)[::-1]
+        if not plausible(extra):
+            return
         ch.points = np.concatenate([extra, ch.points[1:]])
         ch.depth = np.concatenate([np.full(len(extra), np.nan), ch.depth[1:]])
         ch.area = np.concatenate([np.full(len(extra), np.nan), ch.area[1:]])
