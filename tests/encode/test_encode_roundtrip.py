@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 
+import jsonschema
 import numpy as np
 import pytest
 
@@ -98,7 +99,6 @@ def test_schema_file_is_current():
 
 
 def test_samples_validate_against_schema():
-    jsonschema = pytest.importorskip("jsonschema")
     schema = json.loads(SCHEMA_FILE.read_text())
     for path in SAMPLE_FILES:
         jsonschema.validate(json.loads(path.read_text()), schema)

@@ -66,8 +66,8 @@ CATALOGUE = {
                               perturbation={"kind": "sine", "amplitude": 0.3, "period": 0.15})], (0.5, 0.57)),
 }
 
-VIEWS = {"down": (10.0, 90.0, 0.6), "oblique": (25.0, 40.0, 0.6), "low": (200.0, 12.0, 0.6),
-         "grazing": (70.0, 1.0, 0.6)}
+VIEWS = {"down": (10.0, 90.0, 1.5), "oblique": (25.0, 40.0, 1.5), "low": (200.0, 12.0, 1.5),
+         "grazing": (70.0, 1.0, 1.5)}
 
 
 @pytest.fixture(scope="module")
