@@ -1,4 +1,5 @@
-"""``path-detail encode paths.json|drawing.svg [-o OUT.exr] [--grid N|WxH] [--margin CELLS] [--report r.json]``"""
+"""``path-detail encode paths.json|drawing.svg [-o OUT.exr] [--grid N|WxH] [--margin CELLS] [--mesh model.obj]
+[--report r.json]``"""
 
 from __future__ import annotations
 
@@ -9,7 +10,7 @@ from rich.table import Table
 
 from path_detail.encode import tolerances as tol
 
-from .common import console, handles_errors, out, write_report
+from .common import UsageError, console, handles_errors, out, write_report
 
 
 def default_output(src: Path) -> Path:
@@ -27,6 +28,8 @@ def encode(
     output: Path | None = typer.Option(None, "-o", "--output", help="Encoded EXR (default: beside the input)."),
     grid: str | None = typer.Option(None, "--grid", help="Grid N or WxH (default: cell ≈ mean feature width)."),
     margin: float = typer.Option(tol.AA_MARGIN_CELLS, "--margin", help="AA margin added to footprints, in cells."),
+    mesh: Path | None = typer.Option(
+        None, "--mesh", help="Mesh the document's world_paths (3D points) lie on; they are carried into its UVs."),
     report: Path | None = typer.Option(None, "--report", help="Write the figures as JSON."),
 ) -> None:
     """Encode texture-space paths into the grid and data textures (one OpenEXR file)."""
@@ -34,12 +37,25 @@ def encode(
     from path_detail.encode.exr import write_encoded
 
     dest = output or default_output(source)
-    res = encode_file(source, grid=grid, margin_cells=margin)
+    world: dict = {}
+    if mesh is None or source.suffix.lower() == ".svg":
+        try:
+            res = encode_file(source, grid=grid, margin_cells=margin)
+        except ValueError as exc:
+            if "world_paths: Extra inputs" in str(exc):  # 3D paths, but no mesh to carry them onto
+                raise UsageError(f"{source}: world_paths: world-space paths need --mesh model.obj") from None
+            raise
+    else:
+        res = _encode_world(source, mesh, grid, margin, world)
     write_encoded(dest, res.encoded)
     for w in res.warnings:
         console.print(f"[yellow]warning:[/] {w}", soft_wrap=True)
     rep = res.report()
     rep["output"] = str(dest)
+    if world:
+        rep["world"] = {**world, "mesh": str(mesh)}
+        out.print(f"{world['world_paths']} world paths on {mesh.name} → {world['pieces']} texture paths "
+                  f"({world['seam_splits']} seam crossings)")
     table = Table(title=f"{source.name} → {dest.name}", show_header=True, header_style="bold")
     for col in ("texture", "resolution", "KB"):
         table.add_column(col, justify="right" if col != "texture" else "left")
@@ -57,6 +73,21 @@ def encode(
         console.print(f"[yellow]warning:[/] {rep['unresolved_relations']} relations did not fit the cell lists "
                       "(more than two per element in a cell); those joints render as plain overlaps")
     write_report(report, rep)
+
+
+def _encode_world(source: Path, mesh: Path, grid: str | None, margin: float, world: dict):
+    """Load ``source`` with its world paths carried onto ``mesh``, then encode as :func:`encode_file` does."""
+    import time
+
+    from path_detail.encode.encoder import encode_scene
+    from path_detail.encode.worldpaths import load_world_scene
+
+    t0 = time.perf_counter()
+    loaded = load_world_scene(source, mesh, stats=world)
+    res = encode_scene(loaded.scene, grid=grid, margin_cells=margin, source=str(source))
+    res.warnings = loaded.warnings + res.warnings
+    res.seconds = time.perf_counter() - t0
+    return res
 
 
 def register(app: typer.Typer) -> None:

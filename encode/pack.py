@@ -59,67 +59,118 @@ def _perturbation_texels(p: dict) -> list[list[float]]:
     return head + [vals[i : i + 4] for i in range(0, len(vals), 4)]
 
 
+#: chord pairs closer to parallel than this (|sin| of their angle) are not a crossing: their intersection is
+#: numerically meaningless (collinear pieces of two paths would otherwise be flagged at random)
+CROSSING_MIN_SIN = 1e-9
+_PAIR_BATCH = 1 << 20  # pairs expanded at a time (bounds memory)
+
+
+def _pairs_within(starts: np.ndarray, counts: np.ndarray):
+    """Yield ``(x, y, g)``: every pair ``x < y`` of positions ``starts[g] … starts[g] + counts[g] - 1`` of each
+    group ``g`` (groups with fewer than two members give none), in batches, through ``np.triu_indices`` per
+    distinct count."""
+    for k in np.unique(counts[counts > 1]).tolist():
+        groups = np.flatnonzero(counts == k)
+        ii, jj = np.triu_indices(k, 1)
+        per = max(1, _PAIR_BATCH // len(ii))
+        for s in range(0, len(groups), per):
+            g = groups[s : s + per]
+            base = starts[g][:, None]
+            yield (base + ii).ravel(), (base + jj).ravel(), np.repeat(g, len(ii))
+
+
 def crossing_cells(els: Elements, lists: CellLists, nu: int, nv: int) -> np.ndarray:
-    """(c,) bool: the cell holds two elements of different paths that cross inside it (not at an end)."""
+    """(c,) bool: the cell holds two elements of different paths that cross inside it (not at an end).
+
+    Every pair of listed elements (in list order) is tested chord against chord (``COVERAGE_CHORDS`` chords
+    per quadratic). Only pairs that can meet inside the cell are expanded: both chords' bounding boxes must
+    reach the cell and each other (with a slack far above the rounding error of the intersection, which is
+    bounded because near-parallel chords, ``|sin| < CROSSING_MIN_SIN``, never count).
+    """
     from .grid import chords
 
-    out = np.zeros(len(lists.cells), dtype=bool)
-    multi = np.nonzero(lists.counts > 1)[0]
-    if len(multi) == 0:
-        return out
-    # all pairs (a < b in list position) of every multi-element cell
-    k = lists.counts[multi]
-    reps = k * (k - 1) // 2
-    cidx = np.repeat(multi, reps)
-    local = np.arange(reps.sum()) - np.repeat(np.cumsum(reps) - reps, reps)
-    kk = lists.counts[cidx]
-    # invert the triangular index: local -> (i, j) with i < j < kk
-    i = np.zeros_like(local)
-    rem = local.copy()
-    row = kk - 1
-    for _ in range(int(k.max())):
-        step = rem >= row
-        rem = np.where(step, rem - row, rem)
-        i = np.where(step, i + 1, i)
-        row = np.where(step, row - 1, row)
-        if not step.any():
-            break
-    j = i + 1 + rem
-    ea = lists.elem[lists.starts[cidx] + i]
-    eb = lists.elem[lists.starts[cidx] + j]
-    keep = (els.path[ea] != els.path[eb]) & ~els.cap[ea] & ~els.cap[eb]
-    cidx, ea, eb = cidx[keep], ea[keep], eb[keep]
-    if len(ea) == 0:
+    nc = len(lists.cells)
+    out = np.zeros(nc, dtype=bool)
+    if nc == 0 or int(lists.counts.max()) < 2:
         return out
     a, b, _, owner = chords(els.p, els.quad)
     order = np.argsort(owner, kind="stable")
     a, b, owner = a[order], b[order], owner[order]
     first = np.searchsorted(owner, np.arange(els.n))
     nch = np.bincount(owner, minlength=els.n)
-    na, nb = nch[ea], nch[eb]
-    m = na * nb
-    pair = np.repeat(np.arange(len(ea)), m)
-    loc = np.arange(m.sum()) - np.repeat(np.cumsum(m) - m, m)
-    ca = first[ea[pair]] + loc // nb[pair]
-    cb = first[eb[pair]] + loc % nb[pair]
-    p, r = a[ca], b[ca] - a[ca]
-    q, t = a[cb], b[cb] - a[cb]
-    den = r[:, 0] * t[:, 1] - r[:, 1] * t[:, 0]
-    w = q - p
-    ok = np.abs(den) > 1e-18
-    safe = np.where(ok, den, 1.0)
-    tt = (w[:, 0] * t[:, 1] - w[:, 1] * t[:, 0]) / safe
-    uu = (w[:, 0] * r[:, 1] - w[:, 1] * r[:, 0]) / safe
-    # chords of the same element meet at their shared ends, so "inside" is strict only at the element's ends
-    ta = (ca - first[ea[pair]] + tt) / na[pair]
-    ub = (cb - first[eb[pair]] + uu) / nb[pair]
-    on_chords = ok & (tt >= 0) & (tt <= 1) & (uu >= 0) & (uu <= 1)
-    hit = on_chords & (ta > 1e-9) & (ta < 1 - 1e-9) & (ub > 1e-9) & (ub < 1 - 1e-9)
-    x = p + tt[:, None] * r
-    cell = lists.cells[cidx[pair]]
-    ci, cj = cell % nu, cell // nu
-    inside = (x[:, 0] >= ci / nu) & (x[:, 0] <= (ci + 1) / nu) & (x[:, 1] >= cj / nv) & (x[:, 1] <= (cj + 1) / nv)
-    out[np.unique(cidx[pair][hit & inside])] = True
+    clo, chi = np.minimum(a, b), np.maximum(a, b)
+    # rounding bound of an intersection point (see CROSSING_MIN_SIN) is ~1e-5 of the coordinates' scale
+    slack = 1e-4 * max(1.0, float(np.abs(a).max()), float(np.abs(b).max()))
+
+    # candidate entries: real elements of multi-element cells; then the chords of each that reach the cell
+    cell_of_entry = np.repeat(np.arange(nc), lists.counts)
+    ent = np.flatnonzero((lists.counts[cell_of_entry] > 1) & ~els.cap[lists.elem])
+    ci, cj = lists.cells % nu, lists.cells // nu
+    rx0, rx1, ry0, ry1 = ci / nu, (ci + 1) / nu, cj / nv, (cj + 1) / nv
+    e, c = lists.elem[ent], cell_of_entry[ent]
+    rep = np.repeat(np.arange(len(ent)), nch[e])
+    ch = first[e][rep] + (np.arange(len(rep)) - np.repeat(np.cumsum(nch[e]) - nch[e], nch[e]))
+    cr = c[rep]
+    reach = ((clo[ch, 0] <= rx1[cr] + slack) & (chi[ch, 0] >= rx0[cr] - slack)
+             & (clo[ch, 1] <= ry1[cr] + slack) & (chi[ch, 1] >= ry0[cr] - slack))
+    ch, rep = ch[reach], rep[reach]  # chords that reach their cell, grouped by entry (list order)
+    kcnt = np.bincount(rep, minlength=len(ent))
+    live = np.flatnonzero(kcnt > 0)  # entries with a chord in the cell, still in list order
+    kstart = (np.cumsum(kcnt) - kcnt)[live]
+    kcnt, le, lc = kcnt[live], e[live], c[live]
+    if len(live) < 2:
+        return out
+    blo = np.minimum.reduceat(clo[ch], kstart)  # box of each entry's chords in its cell
+    bhi = np.maximum.reduceat(chi[ch], kstart)
+    per_cell = np.bincount(lc, minlength=nc)
+    cell_start = np.cumsum(per_cell) - per_cell
+
+    hits: list[np.ndarray] = []
+    for x, y, _ in _pairs_within(cell_start, per_cell):
+        ea, eb, cc = le[x], le[y], lc[x]
+        # different paths, and the boxes of their chords in the cell meet inside the cell
+        keep = ((els.path[ea] != els.path[eb])
+                & (np.maximum(np.maximum(blo[x, 0], blo[y, 0]), rx0[cc])
+                   <= np.minimum(np.minimum(bhi[x, 0], bhi[y, 0]), rx1[cc]) + 2 * slack)
+                & (np.maximum(np.maximum(blo[x, 1], blo[y, 1]), ry0[cc])
+                   <= np.minimum(np.minimum(bhi[x, 1], bhi[y, 1]), ry1[cc]) + 2 * slack))
+        x, y, ea, eb, cc = x[keep], y[keep], ea[keep], eb[keep], cc[keep]
+        if len(x) == 0:
+            continue
+        # chord pairs of the two entries' chords in the cell
+        na_, nb_ = kcnt[x], kcnt[y]
+        m = na_ * nb_
+        pair = np.repeat(np.arange(len(x)), m)
+        loc = np.arange(len(pair)) - np.repeat(np.cumsum(m) - m, m)
+        ca = ch[kstart[x][pair] + loc // nb_[pair]]
+        cb = ch[kstart[y][pair] + loc % nb_[pair]]
+        cp = cc[pair]
+        meet = ((np.maximum(np.maximum(clo[ca, 0], clo[cb, 0]), rx0[cp]) <= np.minimum(np.minimum(chi[ca, 0], chi[cb, 0]), rx1[cp]) + 2 * slack)
+                & (np.maximum(np.maximum(clo[ca, 1], clo[cb, 1]), ry0[cp]) <= np.minimum(np.minimum(chi[ca, 1], chi[cb, 1]), ry1[cp]) + 2 * slack))
+        ca, cb, cp, pa, pb = ca[meet], cb[meet], cp[meet], ea[pair[meet]], eb[pair[meet]]
+        if len(ca) == 0:
+            continue
+        p, r = a[ca], b[ca] - a[ca]
+        q, t = a[cb], b[cb] - a[cb]
+        den = r[:, 0] * t[:, 1] - r[:, 1] * t[:, 0]
+        w = q - p
+        ok = np.abs(den) > 1e-18
+        safe = np.where(ok, den, 1.0)
+        tt = (w[:, 0] * t[:, 1] - w[:, 1] * t[:, 0]) / safe
+        uu = (w[:, 0] * r[:, 1] - w[:, 1] * r[:, 0]) / safe
+        # chords of the same element meet at their shared ends, so "inside" is strict only at the element's ends
+        ta = (ca - first[pa] + tt) / nch[pa]
+        ub = (cb - first[pb] + uu) / nch[pb]
+        on_chords = ok & (tt >= 0) & (tt <= 1) & (uu >= 0) & (uu <= 1)
+        on_chords &= np.abs(den) > CROSSING_MIN_SIN * (np.hypot(r[:, 0], r[:, 1]) * np.hypot(t[:, 0], t[:, 1]))
+        hit = on_chords & (ta > 1e-9) & (ta < 1 - 1e-9) & (ub > 1e-9) & (ub < 1 - 1e-9)
+        xx = p + tt[:, None] * r
+        ii, jj = ci[cp], cj[cp]
+        inside = ((xx[:, 0] >= ii / nu) & (xx[:, 0] <= (ii + 1) / nu) & (xx[:, 1] >= jj / nv)
+                  & (xx[:, 1] <= (jj + 1) / nv))
+        hits.append(cp[hit & inside])
+    if hits:
+        out[np.concatenate(hits)] = True
     return out
 
 

@@ -398,7 +398,8 @@ def _place_ends(ch: Chain, depth: np.ndarray, shape: tuple[int, int], junctions:
                 new = last + max(0.0, t50 - x50) * d
         # the image border: an end that reaches it runs on (an open end)
         reach = ch.half_width * 1.6 + 3.0
-        border = _border_hit(new, d, w, h, reach)
+        outside = not (0.0 <= new[0] <= w and 0.0 <= new[1] <= h)
+        border = _border_hit(last, d, w, h, np.inf) if outside else _border_hit(new, d, w, h, reach)
         if border is not None:
             new = border
             ch.open_start, ch.open_end = (True, ch.open_end) if at_start else (ch.open_start, True)

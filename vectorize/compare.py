@@ -87,3 +87,65 @@ def baseline(h: np.ndarray, threshold: float, sign: float = -1.0, epsilon: float
         if len(pts) >= 2:
             out.append(approximate_polygon(pts, epsilon))
     return out
+
+
+def evaluate(case, result, spacing: float = 0.25) -> dict:
+    """Metrics of a vectorization ``result`` (:class:`~.pipeline.Result`) against a synthetic ``case``
+    (:class:`~.synth.Case`): Chamfer, Hausdorff away from junctions (within 2 half-widths + 2 px of
+    one), junction and end recall/precision within 3 px, segment counts, and per truth path the relative
+    width and depth errors of the output path closest to it."""
+    from . import fit
+
+    found = [fit.sample(fp.segs, spacing) for fp in result.paths]
+    truth = case.polylines(spacing)
+    a = np.concatenate(found) if found else np.zeros((0, 2))
+    b = np.concatenate(truth)
+    hw = max(case.half_widths())
+    jr, jp, je = match(case.junctions, result.junctions, 3.0)
+    er, ep, ee = match(case.ends, result.ends, 3.0)
+    lines, quads = case.segments
+    width_err, depth_err = [], []
+    for t, thw, tdep in zip(truth, case.half_widths(), case.depths(), strict=True):
+        if not found:
+            break
+        k = int(np.argmin([chamfer(f, t) for f in found]))
+        p = result.doc["paths"][k]
+        prof = np.asarray(result.doc["profiles"][p["profile"]]["points"], dtype=float)
+        w = (prof[:, 0].max() - prof[:, 0].min()) * p["width"] * case.width
+        hh = prof[:, 1] * p["depth"]
+        d = hh[np.argmax(np.abs(hh))]
+        width_err.append(abs(w - 2 * thw) / (2 * thw))
+        depth_err.append(abs(d - tdep) / abs(tdep))
+    return {
+        "case": case.name,
+        "chamfer_px": chamfer(a, b),
+        "hausdorff_px": hausdorff(a, b, case.junctions or None, 2 * hw + 2),
+        "junction_recall": jr, "junction_precision": jp, "junction_error_px": je,
+        "end_recall": er, "end_precision": ep, "end_error_px": ee,
+        "junctions_truth": len(case.junctions), "ends_truth": len(case.ends),
+        "junctions_matched": round(jr * len(case.junctions)), "junctions_found": len(result.junctions),
+        "ends_matched": round(er * len(case.ends)), "ends_found": len(result.ends),
+        "lines": result.stats["lines"], "quadratics": result.stats["quadratics"],
+        "lines_truth": lines, "quadratics_truth": quads,
+        "segments_ratio": (result.stats["segments"] / max(1, lines + quads)),
+        "width_error_max": max(width_err) if width_err else float("inf"),
+        "depth_error_max": max(depth_err) if depth_err else float("inf"),
+        "width_error_median": float(np.median(width_err)) if width_err else float("inf"),
+        "depth_error_median": float(np.median(depth_err)) if depth_err else float("inf"),
+        "paths": result.stats["paths"], "paths_truth": len(case.doc["paths"]),
+    }
+
+
+def evaluate_baseline(case, heights: np.ndarray, threshold: float, sign: float = -1.0,
+                      spacing: float = 0.25) -> dict:
+    """Chamfer, Hausdorff and segment count of :func:`baseline` on ``heights`` against ``case``."""
+    lines = baseline(heights, threshold, sign)
+    a = polyline_samples(lines, spacing)
+    b = np.concatenate(case.polylines(spacing))
+    hw = max(case.half_widths())
+    return {
+        "chamfer_px": chamfer(a, b),
+        "hausdorff_px": hausdorff(a, b, case.junctions or None, 2 * hw + 2),
+        "segments": int(sum(max(0, len(p) - 1) for p in lines)),
+        "polylines": len(lines),
+    }

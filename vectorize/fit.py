@@ -127,7 +127,8 @@ def _maybe_line(seg: Seg, tol: float) -> Seg:
     ll = float(np.linalg.norm(d))
     if ll < 1e-12:
         return seg
-    off = abs(float(np.cross(d, seg.ctrl - seg.p0))) / ll
+    e = seg.ctrl - seg.p0
+    off = abs(float(d[0] * e[1] - d[1] * e[0])) / ll
     t = float((seg.ctrl - seg.p0) @ d) / (ll * ll)
     # the curve's deviation from its chord is half the control point's
     if 0.5 * off <= STRAIGHT_FRACTION * tol and 0.0 <= t <= 1.0:

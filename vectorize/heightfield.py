@@ -9,12 +9,15 @@ Rec. 709 luminance; alpha is ignored unless ``alpha="height"`` (the alpha channe
 
 Arrays are ``(H, W) float32`` indexed ``[row, col]``; row 0 is the top of the image (``v = 1``).
 
-The base surface is a ``base_window``² median of the denoised heights (features are the minority of any
-window, so the median is the base; a median reproduces a plane -- a tilted base -- and keeps steps between
-base levels where they are), refined by a normalized convolution of the featureless pixels (which
-interpolates the base under grooves and ridges). Grooves and ridges are thus measured against the local
-base, not a global level. The window must exceed the widest feature and stay below the spacing at which
-features cover half of the surface.
+The base surface is estimated twice. First a ``base_window``² median of the denoised heights (features are
+the minority of any window, so the median is the base; it reproduces a plane -- a tilted base), refined by
+a normalized convolution of the featureless pixels (which interpolates the base under grooves and ridges
+and follows an uneven base). The features this finds give the widest feature's width, and the final base
+is ``closing(opening(h))`` with a flat square just wider than that (about four half-widths), refined the
+same way: it reproduces planes and terraces between base levels exactly, and its small window follows an
+uneven base closely. Grooves and ridges are thus measured against the local base, not a global level.
+``base_window`` must exceed the widest feature and stay below the spacing at which features cover half
+of the surface.
 """
 
 from __future__ import annotations
@@ -88,17 +91,17 @@ def read_image(path: str | Path, alpha: str = "ignore", max_size: int = DEFAULT_
             if px is None or (isinstance(px, np.ndarray) and px.size == 0):
                 raise InputError(f"{path}: cannot read pixels ({inp.geterror().strip() or 'read failed'})")
             px = np.asarray(px, dtype=np.float32).reshape(y1 - y0, w, nch)[:, :ww]
-            one = _one_channel(px, alpha, alpha_ch, path)
+            try:
+                one = _one_channel(px, alpha, alpha_ch, path)
+            except _NaN as bad:
+                ys, xs = np.nonzero(~np.isfinite(bad.band))
+                raise InputError(f"{path}: pixels are NaN or infinite (first at x={xs[0]}, y={y0 + ys[0]})") from None
             if factor > 1:
                 one = one.reshape((y1 - y0) // factor, factor, ww // factor, factor).mean(axis=(1, 3))
             rows.append(one)
         vals = np.concatenate(rows, axis=0).astype(np.float32)
     finally:
         inp.close()
-    bad = ~np.isfinite(vals)
-    if bad.any():
-        ys, xs = np.nonzero(bad)
-        raise InputError(f"{path}: {int(bad.sum())} pixel(s) are NaN or infinite (first at x={xs[0]}, y={ys[0]})")
     return Image(vals, path, factor, warnings)
 
 
@@ -113,11 +116,18 @@ def _one_channel(px: np.ndarray, alpha: str, alpha_ch: int, path: str) -> np.nda
         lum = LUMA[0] * px[:, :, colour[0]] + LUMA[1] * px[:, :, colour[1]] + LUMA[2] * px[:, :, colour[2]]
     else:
         lum = px[:, :, colour[0]]
+    if not np.isfinite(lum).all():
+        raise _NaN(lum)
     if alpha == "mask":
         if alpha_ch < 0:
             raise InputError(f"{path}: --alpha mask asked, but the image has no alpha channel")
         lum = np.where(px[:, :, alpha_ch] > 0.5, lum, np.nan)
     return lum
+
+
+class _NaN(Exception):
+    def __init__(self, band: np.ndarray) -> None:
+        self.band = band
 
 
 def to_heights(values: np.ndarray, mid_level: float = 0.5, scale: float = DEFAULT_SCALE,
@@ -156,8 +166,8 @@ def denoise(h: np.ndarray, sigma: float = 0.8) -> np.ndarray:
 
 
 def base_surface(h: np.ndarray, window: int, sigma: float = 0.0) -> np.ndarray:
-    """Local base surface of ``h`` ``(H, W) float32`` (see the module docstring): a ``window``² median,
-    then refined by normalized convolution over the pixels that are not features."""
+    """First estimate of the base surface of ``h`` ``(H, W) float32``: a ``window``² median (computed on
+    256 levels of the value range, which is fast at any window), refined by :func:`_refine`."""
     lo, hi = float(h.min()), float(h.max())
     if not hi - lo > 1e-20:
         return np.full_like(h, lo)
@@ -165,12 +175,46 @@ def base_surface(h: np.ndarray, window: int, sigma: float = 0.0) -> np.ndarray:
     quantum = (hi - lo) / 255.0
     q = np.round((h - lo) / quantum).astype(np.uint8)
     base = (lo + cv2.medianBlur(q, k).astype(np.float32) * quantum).astype(np.float32)
+    return _refine(h, base, k, sigma, quantum)
+
+
+def morphological_base(h: np.ndarray, first: np.ndarray, grooves: np.ndarray, ridges: np.ndarray,
+                       window: int, sigma: float = 0.0) -> np.ndarray:
+    """Second estimate: a flat ``window``² closing for the grooves and opening for the ridges.
+
+    A closing reproduces a plane carrying grooves narrower than the window exactly (its dilation ignores
+    the grooves, its erosion undoes the dilation), and so does an opening for ridges; both reproduce any
+    monotone profile, so a tilt and the terrace between two base levels stay where they are (a median
+    rounds a terrace's edge). Each is taken of ``h`` with the other side's features (from the first
+    estimate ``first`` and its masks) replaced by ``first``; both are refined by :func:`_refine`."""
+    k = max(3, int(window) | 1)
+    se = cv2.getStructuringElement(cv2.MORPH_RECT, (k, k))
+    grow = np.ones((5, 5), np.uint8)
+    rz = cv2.dilate(ridges.astype(np.uint8), grow).astype(bool)
+    gz = cv2.dilate(grooves.astype(np.uint8), grow).astype(bool)
+    quantum = (float(h.max()) - float(h.min())) / 255.0
+    base_g = cv2.morphologyEx(np.where(rz, first, h).astype(np.float32), cv2.MORPH_CLOSE, se,
+                              borderType=cv2.BORDER_REPLICATE)
+    base_g = _refine(h, base_g, 2 * k + 1, sigma, quantum)
+    if not ridges.any():
+        return base_g
+    base_r = cv2.morphologyEx(np.where(gz, first, h).astype(np.float32), cv2.MORPH_OPEN, se,
+                              borderType=cv2.BORDER_REPLICATE)
+    base_r = _refine(h, base_r, 2 * k + 1, sigma, quantum)
+    near_r = cv2.dilate(ridges.astype(np.uint8), np.ones((k, k), np.uint8)).astype(bool)
+    return np.where(near_r & ~gz, base_r, base_g).astype(np.float32)
+
+
+def _refine(h: np.ndarray, base: np.ndarray, k: int, sigma: float, quantum: float) -> np.ndarray:
+    """Add to ``base`` the smooth part of ``h - base`` over the featureless pixels (normalized
+    convolution, Gaussian of ``k/6``), coarse to fine: first only the clearly featureless pixels (robust
+    to a large initial error), then all but the features, so that faint features (a crack's thin end)
+    stay out of the base. Features are told from the base's error on the high-passed residual: they are
+    narrow, the error is smooth."""
     s_nc = max(1.0, k / 6.0)
-    # coarse to fine: first only the clearly featureless pixels (robust to a large initial error), then
-    # all but the features, so that faint features (a crack's thin end) stay out of the base
+    base = base.astype(np.float32)
     for frac in (0.15, 0.15, 0.08, 0.03, 0.03):
         r = h - base
-        # features are narrow, the base's error is smooth: tell them apart on the high-passed residual
         hp = r - cv2.GaussianBlur(r, (0, 0), s_nc, borderType=cv2.BORDER_REFLECT)
         amp = float(np.percentile(np.abs(hp), 99.9)) if hp.size >= 1000 else float(np.abs(hp).max())
         quiet = (np.abs(hp) <= max(4.0 * sigma, frac * amp, 1.5 * quantum)).astype(np.float32)
@@ -229,16 +273,20 @@ def feature_mask(depth: np.ndarray, sigma: float, min_area: int = 12,
     return mask, (low, high)
 
 
-def measure(h: np.ndarray, base_window: int = 41, denoise_sigma: float = 0.8) -> Field:
-    """Height field -> :class:`Field` (base surface, residuals, groove and ridge masks)."""
-    h = np.ascontiguousarray(h, dtype=np.float32)
-    smooth = denoise(h, denoise_sigma)
-    sig_raw = noise_sigma(h)
-    # a Gaussian of sigma s reduces white noise by 1/(2 sqrt(pi) s)
-    sig = sig_raw / (2 * math.sqrt(math.pi) * denoise_sigma) if denoise_sigma >= 0.5 else sig_raw
-    base = base_surface(smooth, base_window, sig)
+def feature_half_width(mask: np.ndarray) -> float:
+    """The half-width (px) of the widest features of a mask: the 99th percentile of the distance
+    transform on its thinned centre (0 for an empty mask)."""
+    if not mask.any():
+        return 0.0
+    dt = cv2.distanceTransform(mask.astype(np.uint8), cv2.DIST_L2, 5)
+    local_max = (dt >= cv2.dilate(dt, np.ones((3, 3), np.uint8))) & mask
+    vals = dt[local_max]
+    return float(np.percentile(vals, 99)) if vals.size else 0.0
+
+
+def _masks(smooth: np.ndarray, base: np.ndarray, sig: float) -> tuple:
     res_s = smooth - base
-    # the morphological base sits slightly off a noisy surface: re-centre on the featureless pixels
+    # a base from a noisy surface sits slightly off it: re-centre on the featureless pixels
     quiet = np.abs(res_s) < 3 * max(sig, 1e-12)
     if quiet.sum() > 0.05 * quiet.size:
         off = float(np.median(res_s[quiet]))
@@ -249,4 +297,28 @@ def measure(h: np.ndarray, base_window: int = 41, denoise_sigma: float = 0.8) ->
     grooves, tg = feature_mask(-res_s, sig, floor=RELATIVE_FLOOR * ar)
     ridges, tr = feature_mask(res_s, sig, floor=RELATIVE_FLOOR * ag)
     ridges &= ~grooves
+    return grooves, ridges, res_s, base, tg, tr
+
+
+def measure(h: np.ndarray, base_window: int = 41, denoise_sigma: float = 0.8) -> Field:
+    """Height field -> :class:`Field` (base surface, residuals, groove and ridge masks)."""
+    h = np.ascontiguousarray(h, dtype=np.float32)
+    smooth = denoise(h, denoise_sigma)
+    sig_raw = noise_sigma(h)
+    # a Gaussian of sigma s reduces white noise by 1/(2 sqrt(pi) s)
+    sig = sig_raw / (2 * math.sqrt(math.pi) * denoise_sigma) if denoise_sigma >= 0.5 else sig_raw
+    base = base_surface(smooth, base_window, sig)
+    grooves, ridges, res_s, base, tg, tr = _masks(smooth, base, sig)
+    # second pass: a morphological base with a window just wider than the widest feature found
+    hw = feature_half_width(grooves | ridges)
+    if hw > 0:
+        k = int(min(base_window, max(7, 4 * hw + 3)))
+        g1, r1 = grooves, ridges
+        base = morphological_base(smooth, base, grooves, ridges, k, sig)
+        grooves, ridges, res_s, base, tg, tr = _masks(smooth, base, sig)
+        # the second pass refines the first's features, it does not add any (near the border the
+        # morphology sees a mirrored map, and it rounds nothing but can leave shoulders)
+        grow = np.ones((5, 5), np.uint8)
+        grooves &= cv2.dilate(g1.astype(np.uint8), grow).astype(bool)
+        ridges &= cv2.dilate(r1.astype(np.uint8), grow).astype(bool)
     return Field(h, smooth, base, h - base, res_s, grooves, ridges, sig, {"grooves": tg, "ridges": tr})

@@ -179,6 +179,8 @@ def vectorize_heights(h: np.ndarray, opts: Options | None = None, labels: np.nda
             continue
         if m.right - m.left > 6.0 * fp.chain.half_width + 6.0:  # not a stroke: a blob or a base step
             continue
+        if (fp.chain.open_start or fp.chain.open_end) and length < 4.0 * fp.chain.half_width + 4.0:
+            continue  # a stub at the border: the base estimate's edge effect, or a stroke barely in view
         keep.append(fp)
     fitted = _drop_shoulders(keep)
     doc, n_profiles = _document(fitted, width, height, opts, labels)
@@ -271,7 +273,7 @@ def _extrapolate(p: np.ndarray, extra: float, hw: float) -> np.ndarray:
     """Points continuing the end of ``p (n, 2)`` by ``extra`` px along a parabola fitted to its last
     stretch (so a curved crack keeps curving), every px; the last is the new end."""
     s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(p[::-1], axis=0), axis=1))])
-    tail = p[::-1][s <= max(12.0, 8.0 * hw)][::-1]
+    tail = p[::-1][s <= max(24.0, 12.0 * hw, 0.5 * s[-1])][::-1]
     if len(tail) < 4:
         tail = p[-4:]
     c = tail[-1]
@@ -279,7 +281,11 @@ def _extrapolate(p: np.ndarray, extra: float, hw: float) -> np.ndarray:
     d = d / max(np.linalg.norm(d), 1e-9)
     n = np.array([-d[1], d[0]])
     x, y = (tail - c) @ d, (tail - c) @ n
-    a = np.polyfit(x, y, 2) if len(tail) >= 5 else np.array([0.0, *np.polyfit(x, y, 1)])
+    a = np.array([0.0, *np.polyfit(x, y, 1)])
+    if len(tail) >= 8:  # bend only where the tail clearly bends (the curvature's t-statistic)
+        q, cov = np.polyfit(x, y, 2, cov=True)
+        if abs(q[0]) > 3.0 * np.sqrt(max(cov[0, 0], 1e-30)):
+            a = q
     xs = np.linspace(0.0, extra * 1.2, max(2, int(extra * 1.2 * 4)))
     ys = np.polyval(a, xs) - np.polyval(a, 0.0)
     pts = c + xs[:, None] * d + ys[:, None] * n

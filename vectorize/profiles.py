@@ -28,6 +28,8 @@ from .centerline import sample as sample_field
 from .fit import Seg
 
 SIMPLIFY_FRACTION = 0.03
+#: a profile with more knots is taken only when its RMS error is below the best fit's times (1 + this)
+MODEL_SLACK = 0.25
 CLUSTER_RMS = 0.08
 #: a path is tapered when its centre depth falls by at least this fraction of its maximum along it...
 TAPER_DROP = 0.5
@@ -90,13 +92,19 @@ def detect_taper(s: np.ndarray, depth: np.ndarray, min_length: float) -> Taper |
 
 def zero_crossing(s: np.ndarray, depth: np.ndarray) -> tuple[float, float] | None:
     """Arc lengths at which a line fitted to ``depth(s)`` reaches 0 beyond each end (NaN where it does
-    not), for extending a tapering crack to where it closes."""
+    not), for extending a tapering crack to where it closes. The line is fitted with weights growing
+    linearly toward the vanishing end, where the extrapolation is shortest."""
     ok = np.isfinite(depth)
-    if ok.sum() < 4:
+    if ok.sum() < 8:
         return None
-    a = np.polyfit(s[ok], depth[ok], 1)
+    s, depth = s[ok], depth[ok]
+    a = np.polyfit(s, depth, 1)
     if abs(a[0]) < 1e-15:
         return None
+    u = (s - s[0]) / max(s[-1] - s[0], 1e-9)
+    b = np.polyfit(s, depth, 1, w=np.sqrt(u if a[0] < 0 else 1.0 - u) + 1e-3)
+    if b[0] * a[0] > 0:
+        a = b
     z = -a[1] / a[0]
     return (z, float("nan")) if a[0] > 0 else (float("nan"), z)
 
@@ -286,12 +294,21 @@ class Cluster:
     sign: float
 
 
-GRID = np.linspace(-1.0, 1.0, 81)
+GRID = np.linspace(-2.0, 2.0, 161)
+
+
+def equivalent_width(m: Measured) -> float:
+    """The section's area over its peak (px): proportional to the width among sections of one shape, and
+    robust to noise and blur, unlike the extent (a V's is half its width, a box's its width)."""
+    inside = (m.offsets >= m.left - 1.0) & (m.offsets <= m.right + 1.0)
+    area = float(np.maximum(m.values[inside], 0.0).sum()) * float(m.offsets[1] - m.offsets[0])
+    return max(area / m.peak, 1e-6)
 
 
 def normalized(m: Measured) -> tuple[np.ndarray, float, float]:
-    """``(curve on GRID, width px, peak)``: offsets divided by the width, values by the peak."""
-    width = max(m.right - m.left, 1e-6)
+    """``(curve on GRID, width px, peak)``: offsets divided by the :func:`equivalent_width`, values by
+    the peak."""
+    width = equivalent_width(m)
     return np.interp(GRID * width, m.offsets, m.values, left=0.0, right=0.0) / m.peak, width, m.peak
 
 
@@ -303,7 +320,8 @@ def cluster(shapes: list[np.ndarray], signs: list[float], threshold: float = CLU
         for cl in out:
             if cl.sign != sg:
                 continue
-            d = float(np.sqrt(np.mean((cl.shape - c) ** 2)))
+            support = (np.abs(cl.shape) > 0.01) | (np.abs(c) > 0.01)
+            d = float(np.sqrt(np.mean((cl.shape - c)[support] ** 2))) if support.any() else 0.0
             if d <= best_d:
                 best, best_d = cl, d
         if best is None:
@@ -316,7 +334,8 @@ def cluster(shapes: list[np.ndarray], signs: list[float], threshold: float = CLU
 
 def cluster_profile(cl: Cluster, points: int, blur: float = 0.0) -> np.ndarray:
     """The shared profile of a cluster in normalized units (offset / width, height / peak), feature
-    positive: a polyline with ends at 0."""
+    positive: a polyline with ends at 0, of the fewest points (3 up to ``points``) whose fit is within
+    ``MODEL_SLACK`` of the best (extra knots only where the shape needs them, not for noise in the tails)."""
     y = cl.shape
     pos = y > 0.03
     if not pos.any():
@@ -325,4 +344,19 @@ def cluster_profile(cl: Cluster, points: int, blur: float = 0.0) -> np.ndarray:
     lo, hi = idx[0], idx[-1]
     left = _crossing(GRID, y, lo, -1, 0.03)
     right = _crossing(GRID, y, hi, +1, 0.03)
-    return fit_polyline(GRID, y, left, right, points, blur)
+    fits = [fit_polyline(GRID, y, left, right, n, blur) for n in range(3, max(3, int(points)) + 1)]
+    errs = [polyline_rms(f, GRID, y, blur) for f in fits]
+    best = min(errs)
+    return next(f for f, e in zip(fits, errs, strict=True) if e <= best * (1 + MODEL_SLACK) + 0.004)
+
+
+def polyline_rms(pts: np.ndarray, x: np.ndarray, y: np.ndarray, blur: float = 0.0) -> float:
+    """RMS difference between the (blurred) polyline and ``y(x)`` where either is non-zero."""
+    model = np.interp(x, pts[:, 0], pts[:, 1], left=0.0, right=0.0)
+    if blur > 0:
+        step = float(x[1] - x[0])
+        half = int(np.ceil(4 * blur / step))
+        kern = np.exp(-0.5 * (np.arange(-half, half + 1) * step / blur) ** 2)
+        model = np.convolve(model, kern / kern.sum(), mode="same")
+    support = (np.abs(model) > 0.01) | (np.abs(y) > 0.01)
+    return float(np.sqrt(np.mean((model - y)[support] ** 2))) if support.any() else 0.0

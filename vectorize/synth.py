@@ -83,8 +83,9 @@ class Case:
             out.append(m * p.get("depth", 1.0))
         return out
 
-    def heights(self, supersample: int = 4) -> np.ndarray:
-        h = height_map(self.doc, self.width, self.height, supersample)
+    def heights(self, supersample: int = 4, reference: bool = True) -> np.ndarray:
+        """The map's heights (texture units): the solid's surface plus :attr:`base`."""
+        h = height_map(self.doc, self.width, self.height, supersample, reference)
         if self.base is not None:
             h = h + self.base
         return h
@@ -188,8 +189,9 @@ def _path_surface(doc: dict[str, Any], path: dict[str, Any], w: int, h: int, xy:
     xc = 0.5 * (px.min() + px.max())
     qval = np.interp(xc + over / sg, px, ph, left=0.0, right=0.0) * sg
     beyond = over > 0
-    groove = val < 0
-    cap_val = np.where(groove, np.maximum(val, qval), np.minimum(val, qval))
+    # intersection with the cap: subtractions {h > g} meet at the larger g, additions {0 < h < a} at the
+    # smaller a (the profiles built here are all groove or all addition)
+    cap_val = np.maximum(val, qval) if ph.min() < 0 else np.minimum(val, qval)
     val = np.where(beyond, np.where(capped, cap_val, 0.0), val)
     out[sel] = val
     return out
@@ -215,9 +217,12 @@ def rasterize(doc: dict[str, Any], width: int, height: int, supersample: int = 4
     return acc / (ss * ss)
 
 
-def height_map(doc: dict[str, Any], width: int, height: int, supersample: int = 4) -> np.ndarray:
-    """The scene's surface heights: ``path_detail.encode.solid.height_map`` when it is available, else
-    :func:`rasterize`."""
+def height_map(doc: dict[str, Any], width: int, height: int, supersample: int = 4,
+               reference: bool = True) -> np.ndarray:
+    """The scene's surface heights: ``path_detail.encode.solid.height_map`` (the CPU reference of
+    ``docs/geometry.md``) when it is available and ``reference``, else :func:`rasterize`."""
+    if not reference:
+        return rasterize(doc, width, height, supersample)
     try:
         from path_detail.encode import solid  # type: ignore[attr-defined]
         from path_detail.encode.paths import parse_scene
@@ -365,13 +370,17 @@ def ridges(w: int = 160) -> Case:
     return Case("ridges", w, w, b.doc, ends=ends, curved=True)
 
 
-def with_base(case: Case, kind: str = "tilt", amount: float = 1.0) -> Case:
-    """The same case on a tilted (``tilt``) or uneven (``uneven``) base; ``amount`` scales the height
-    difference relative to the deepest feature (1: the base rises by several groove depths)."""
+def with_base(case: Case, kind: str = "tilt", amount: float = 1.0, ramp: float = 12.0) -> Case:
+    """The same case on a tilted (``tilt``), uneven (``uneven``) or two-level (``levels``) base;
+    ``amount`` scales the height difference relative to the deepest feature (1: about two to four
+    feature depths across the map)."""
     d = max(abs(x) for x in case.depths())
     yy, xx = np.mgrid[0 : case.height, 0 : case.width] + 0.5
     if kind == "tilt":
         base = (0.6 * xx / case.width + 0.4 * yy / case.height - 0.5) * 4 * d * amount
+    elif kind == "levels":  # two base levels: a terrace, its edge a ramp of ``ramp`` px along a diagonal
+        t = np.clip((xx + 0.35 * yy - 0.62 * case.width) / ramp + 0.5, 0.0, 1.0)
+        base = (t - 0.5) * 2.0 * d * amount
     else:
         base = (np.sin(2 * np.pi * xx / case.width * 1.1) * np.cos(2 * np.pi * yy / case.height * 0.8)) * 1.5 * d * amount
     return Case(case.name + "-" + kind, case.width, case.height, case.doc, case.junctions, case.ends, case.curved,

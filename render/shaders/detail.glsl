@@ -16,6 +16,23 @@ struct DetailHit {
     vec3 texture_normal;
 };
 
+// passes of frame refinement for quadratic / perturbed elements (1 = frames at the hit once)
+const int REFINE_PASSES = 4;
+// pieces per grid cell of ray length for cells with curved / perturbed elements
+const int PIECES_PER_CELL = 4;
+
+// whether a cell lists a quadratic or a perturbed element
+bool cell_needs_refine(vec4 cell) {
+    int k = int(cell.r);
+    int count = min(int(cell.g), CONFIG_MAX_LIST);
+    for (int i = 0; i < count; ++i) {
+        int flags = int(data_texel(k).r);
+        if ((flags & 1) != 0 || (flags >> 12) != 0) return true;
+        k += (flags & 1) != 0 ? 3 : 2;
+    }
+    return false;
+}
+
 struct Trace {
     bool found;    // false: the ray left the surface (curved meshes) before reaching anything
     float t;
@@ -59,7 +76,7 @@ float eval_cell(vec4 cell, Ray r, float ta, float tb, vec2 xref, out vec4 info, 
         }
 #endif
     }
-    return first_entry(info);
+    return first_entry(ta, info);
 }
 
 // Height of the ray above the (curved) base surface at parameter t.
@@ -122,19 +139,45 @@ Trace trace_detail(vec2 uv0, float h0, vec3 dir, float kappa_dir) {
                 vec2 b = height_range(r, false);
                 if (b.x < t_out && b.y > t_in) t_hit = max(b.x, t_in);
             } else {
-                float t_ref = clamp(abs(r.hB) > 1e-20 ? -r.hA / r.hB : t_in, t_in, min(t_out, t_in + 4.0));
-                bool refine;
-                t_hit = eval_cell(c, r, t_in, t_out, r.o + t_ref * r.d, info, refine);
+                // curved / perturbed elements: the local straight approximation of section 5.2 is taken
+                // per piece of the cell's ray (at most a quarter cell long), then refined at the hit
+                int pieces = 1;
 #if HAS_QUADRATIC || HAS_PERTURBATION
-                if (refine && t_hit < BIG) {
-                    // frames of curved / perturbed elements again, at the hit: the local straight
-                    // approximation of section 5.2 taken where it matters
-                    vec4 info2;
-                    bool unused;
-                    float t2 = eval_cell(c, r, t_in, t_out, r.o + t_hit * r.d, info2, unused);
-                    if (t2 < BIG) { t_hit = t2; info = info2; }
+                if (cell_needs_refine(c)) {
+                    float len = (t_out - t_in) * length(dir.xy) * max(n.x, n.y);
+                    pieces = clamp(int(ceil(len * float(PIECES_PER_CELL))), 1, 2 * PIECES_PER_CELL);
                 }
 #endif
+                for (int pc = 0; pc < pieces && t_hit >= BIG; ++pc) {
+                    float pa = mix(t_in, t_out, float(pc) / float(pieces));
+                    float pb = pc + 1 == pieces ? t_out : mix(t_in, t_out, float(pc + 1) / float(pieces));
+                    float t0 = abs(r.hB) > 1e-20 ? -r.hA / r.hB : pa;
+                    float t_ref = clamp(t0, pa, pb);
+                    bool refine;
+                    t_hit = eval_cell(c, r, pa, pb, r.o + t_ref * r.d, info, refine);
+#if HAS_QUADRATIC || HAS_PERTURBATION
+                    // frames of curved / perturbed elements again, at the hit, until it settles
+                    // (damped: the next frames are taken halfway to the new hit, so a hit that flips
+                    // between two facets settles instead of oscillating)
+                    float t_ref2 = t_hit;
+                    for (int pass = 0; pass < REFINE_PASSES && refine && t_hit < BIG; ++pass) {
+                        vec4 info2;
+                        bool unused;
+                        t_ref2 = pass == 0 ? t_hit : 0.5 * (t_ref2 + t_hit);
+                        float t2 = eval_cell(c, r, pa, pb, r.o + t_ref2 * r.d, info2, unused);
+                        if (t2 >= BIG) {
+                            // with the frames at its hit the element no longer reaches this piece:
+                            // the hit belongs to a later one
+                            t_hit = BIG;
+                            break;
+                        }
+                        bool settled = abs(t2 - t_hit) < 1e-6;
+                        t_hit = t2;
+                        info = info2;
+                        if (settled) break;
+                    }
+#endif
+                }
             }
             if (t_hit < BIG) {
                 tr.found = true;

@@ -220,8 +220,10 @@ Span element_span(Element e, int rec, int i, int count, int list[CONFIG_MAX_LIST
     return sp;
 }
 
+// Intervals are clipped to the cell's range; subtractions reach a little before it, so a subtraction
+// that ends exactly on the cell's entry boundary still names the facet the ray enters the solid through.
 void push_global(bool add, vec2 iv, vec4 info, vec2 cell) {
-    iv.x = max(iv.x, cell.x);
+    iv.x = max(iv.x, add ? cell.x : cell.x - 8.0 * T_EPS);
     iv.y = min(iv.y, cell.y);
     if (iv.x >= iv.y) return;
     if (add) {
@@ -286,7 +288,7 @@ bool in_solid(float x) {
 }
 
 // The first entry into the solid among the accumulated intervals: t (BIG if none) and its info.
-float first_entry(out vec4 info) {
+float first_entry(float cell_start, out vec4 info) {
     float best = BIG;
     info = vec4(0.0, 0.0, 1.0, -1.0);
     for (int k = 0; k < gA_n; ++k) {
@@ -294,8 +296,9 @@ float first_entry(out vec4 info) {
         if (c < best && in_solid(c + T_EPS)) { best = c; info = gA_info[k]; }
     }
     for (int k = 0; k < gS_n; ++k) {
-        float c = gS[k].y;
-        if (c < best && in_solid(c + T_EPS)) { best = c; info = gS_info[k]; }
+        float c = gS[k].y;  // ties: the subtraction's exit facet is the surface (an addition's start
+                            // at the same point is a clipped piece)
+        if (c <= best && in_solid(c + T_EPS)) { best = c; info = gS_info[k]; }
     }
-    return best;
+    return best < BIG ? max(best, cell_start) : best;
 }

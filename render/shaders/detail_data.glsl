@@ -9,7 +9,7 @@ uniform ivec3 u_sections;      // (profiles_start, materials_start, perturbation
 uniform float u_h_top;         // highest addition (>= 0): where the mesh surface is
 uniform float u_h_min;         // deepest point (<= 0)
 
-const int REF_LIMIT = 4096;
+const int REF_LIMIT = 65536;  // docs/format.md: profile_ref + 65536 · material_ref (test_render_format)
 const int CELL_ISOLATED = 1;
 const int CELL_MULTI = 2;
 const int CELL_SPECIAL = 4;

@@ -114,3 +114,17 @@ def reference(solid: Solid, cam: Camera, steps: int = 600, bisect: int = 40) -> 
     out_uv[idx] = o + t_hit[:, None] * dd[:, :2]
     out_f[idx] = feat
     return Reference(mask, out_h.reshape(H, W), out_uv.reshape(H, W, 2), out_f.reshape(H, W))
+
+
+def shadowed(solid: Solid, X: np.ndarray, h: np.ndarray, light: np.ndarray, steps: int = 400) -> np.ndarray:
+    """Whether each point ``X`` (N, 2), ``h`` (N,) sees solid between itself and ``h_top`` towards the
+    unit texture-space ``light`` direction (pointing up, to the light)."""
+    if light[2] <= 0:
+        return np.ones(len(X), dtype=bool)
+    t_end = (solid.h_top - h + 1e-6) / light[2]
+    out = np.zeros(len(X), dtype=bool)
+    start = 4e-6  # leave the surface the point lies on
+    for k in range(steps + 1):
+        t = start + (t_end - start) * k / steps
+        out |= solid.contains(X + t[:, None] * light[None, :2], h + t * light[2])
+    return out

@@ -1,0 +1,136 @@
+"""The accuracy suite: synthetic maps with known truth, vectorized and compared (issue 5).
+
+Clean maps are the reference solid's surface (``encode.solid.height_map``, supersampled), with centrelines
+at sub-pixel positions; noisy maps add a tilted, uneven or two-level base, Gaussian noise (5 % of the
+depth) and 8-bit quantization. Junction and end recall/precision are counted over the whole suite (a
+case has only 4-20 of them, so one miss would be a large fraction of a case).
+
+Print the table with ``pytest tests/vectorize/test_roundtrip.py -s -q`` (``-k table``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from conftest import clean, noisy
+
+from path_detail.encode.paths import parse_scene
+from path_detail.vectorize import compare, pipeline, synth
+
+CLEAN = ["straight", "arcs", "bricks", "grid", "cracks", "letters", "ridges"]
+NOISY = [("straight", "tilt"), ("arcs", "uneven"), ("bricks", "tilt"), ("bricks", "uneven"),
+         ("grid", "levels"), ("letters", "tilt"), ("ridges", "uneven"), ("cracks", "tilt"),
+         ("straight", "levels")]
+
+_results: dict[str, dict] = {}
+
+
+def _run(case: synth.Case, h: np.ndarray) -> dict:
+    res = pipeline.vectorize_heights(h)
+    parse_scene(res.doc)  # everything written validates
+    m = compare.evaluate(case, res)
+    sign = -1.0 if min(case.depths()) < 0 else 1.0
+    depth = max(abs(d) for d in case.depths())
+    # the baseline's global threshold: half the depth below (above) the nominal base
+    m["baseline"] = compare.evaluate_baseline(case, h, 0.5 * depth, sign)
+    m["result"] = res
+    _results[case.name] = m
+    return m
+
+
+@pytest.mark.parametrize("name", CLEAN)
+def test_clean(name: str) -> None:
+    case, h = clean(name)
+    m = _run(case, h)
+    assert m["chamfer_px"] <= 0.25
+    assert m["hausdorff_px"] <= 2.0
+    assert m["width_error_max"] <= 0.10
+    assert m["depth_error_max"] <= 0.10
+    assert m["paths"] == m["paths_truth"]
+    assert m["segments_ratio"] <= 1.5
+    # quadratics where the truth is curved, lines where it is straight
+    if not case.curved:
+        assert m["quadratics"] == 0
+    else:
+        assert m["quadratics"] >= 1
+    # at least as accurate as the baseline
+    assert m["chamfer_px"] <= m["baseline"]["chamfer_px"] + 0.02
+
+
+@pytest.mark.parametrize("name,base", NOISY)
+def test_noisy(name: str, base: str) -> None:
+    case, h = noisy(name, base)
+    m = _run(case, h)
+    assert m["chamfer_px"] <= 0.5
+    assert m["hausdorff_px"] <= 2.0
+    assert m["width_error_max"] <= 0.10
+    assert m["depth_error_max"] <= 0.10
+    assert m["segments_ratio"] <= 1.5
+
+
+def test_baseline_fails_on_tilt() -> None:
+    """The global threshold falls apart on a tilted base (it finds the low half of the map); the
+    vectorizer does not."""
+    case, h = noisy("bricks", "tilt")
+    ours = compare.evaluate(case, pipeline.vectorize_heights(h))
+    base = compare.evaluate_baseline(case, h, 0.5 * max(abs(d) for d in case.depths()), -1.0)
+    assert ours["chamfer_px"] <= 0.5
+    assert base["chamfer_px"] > 4 * ours["chamfer_px"]
+    assert base["hausdorff_px"] > 10.0
+
+
+def test_baseline_far_less_compact() -> None:
+    """On curved strokes the baseline needs many times the segments."""
+    total_ours, total_base = 0, 0
+    for name in ("arcs", "letters", "ridges", "cracks"):
+        case, h = clean(name)
+        res = pipeline.vectorize_heights(h)
+        sign = -1.0 if min(case.depths()) < 0 else 1.0
+        base = compare.evaluate_baseline(case, h, 0.5 * max(abs(d) for d in case.depths()), sign)
+        total_ours += res.stats["segments"]
+        total_base += base["segments"]
+    assert total_base >= 5 * total_ours
+
+
+def test_rerasterized_rmse() -> None:
+    """The output scene, rasterized again, is close to the input map."""
+    case, h = clean("bricks")
+    res = pipeline.vectorize_heights(h)
+    h2 = synth.height_map(res.doc, case.width, case.height, 2)
+    depth = max(abs(d) for d in case.depths())
+    assert np.sqrt(np.mean((h2 - h) ** 2)) <= 0.05 * depth
+
+
+def test_junctions_and_ends_suite() -> None:
+    """Recall and precision of junctions and ends (within 3 px) over every case run above."""
+    if len(_results) < len(CLEAN) + len(NOISY):
+        for name in CLEAN:
+            _run(*clean(name))
+        for name, base in NOISY:
+            _run(*noisy(name, base))
+    jt = sum(m["junctions_truth"] for m in _results.values())
+    jm = sum(m["junctions_matched"] for m in _results.values())
+    jf = sum(m["junctions_found"] for m in _results.values())
+    et = sum(m["ends_truth"] for m in _results.values())
+    em = sum(m["ends_matched"] for m in _results.values())
+    ef = sum(m["ends_found"] for m in _results.values())
+    assert jm / jt >= 0.95 and jm / jf >= 0.95
+    assert em / et >= 0.95 and em / ef >= 0.95
+
+
+def test_table(capsys) -> None:
+    """Print the suite's figures (run with -s)."""
+    if len(_results) < len(CLEAN) + len(NOISY):
+        pytest.skip("run with the whole module")
+    with capsys.disabled():
+        print()
+        print(f"{'case':22s} {'chamf':>6s} {'haus':>6s} {'J r/p':>9s} {'E r/p':>9s} {'seg':>7s} {'truth':>7s} "
+              f"{'w err':>6s} {'d err':>6s} | {'base ch':>7s} {'base hd':>7s} {'base seg':>8s}")
+        for m in _results.values():
+            b = m["baseline"]
+            print(f"{m['case']:22s} {m['chamfer_px']:6.3f} {m['hausdorff_px']:6.2f} "
+                  f"{m['junction_recall']:4.2f}/{m['junction_precision']:4.2f} "
+                  f"{m['end_recall']:4.2f}/{m['end_precision']:4.2f} "
+                  f"{m['lines']:3d}/{m['quadratics']:<3d} {m['lines_truth']:3d}/{m['quadratics_truth']:<3d} "
+                  f"{m['width_error_max']:6.3f} {m['depth_error_max']:6.3f} | {b['chamfer_px']:7.3f} "
+                  f"{b['hausdorff_px']:7.2f} {b['segments']:8d}")
