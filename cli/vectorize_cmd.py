@@ -31,7 +31,7 @@ def _default_output(src: Path) -> Path:
 @handles_errors
 def vectorize(
     image: Path = typer.Argument(..., help="Height/displacement map (PNG, TIFF, EXR, ... any OpenImageIO format)."),
-    output: Path | None = typer.Option(None, "-o", "--output", help="paths.json to write [default: IN.paths.json]."),
+    output: Path | None = typer.Option(None, "-o", "--output", help="paths.json to write (default: IN.paths.json)."),
     mid_level: float = typer.Option(0.5, "--mid-level", help="Value of the base surface."),
     scale: float = typer.Option(heightfield.DEFAULT_SCALE, "--scale",
                                 help="Height of a full-range value (0 -> 1) in texture units (1 = the tile)."),

@@ -178,6 +178,103 @@ def perturbation_max(pert: dict | None) -> float:
     return max(pert["values"])
 
 
+# --- vectorized forms (bit for bit the scalar helpers above, one row per element) -------------------
+
+
+def _dot2(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise ``a[i] @ b[i]`` of (m, 2) arrays, bit for bit numpy's 1-D ``@`` (which goes through BLAS
+    ``ddot`` and may fuse the multiply-add): a stacked ``matmul`` of 1×2 by 2×1 takes the same path."""
+    return np.matmul(a[:, None, :], b[:, :, None])[:, 0, 0]
+
+
+def _bezier_rows(p: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """``bezier(p[i], t[i])`` for (m, 3, 2) ``p`` and (m,) ``t``."""
+    t = t[:, None]
+    return (1 - t) ** 2 * p[:, 0] + 2 * (1 - t) * t * p[:, 1] + t**2 * p[:, 2]
+
+
+def _tangent_rows(p: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """``bezier_tangent(p[i], t[i])``."""
+    tt = t[:, None]
+    d = 2 * (1 - tt) * (p[:, 1] - p[:, 0]) + 2 * tt * (p[:, 2] - p[:, 1])
+    n = np.hypot(d[:, 0], d[:, 1])
+    small = n <= 1e-14
+    if small.any():
+        chord = p[:, 2] - p[:, 0]
+        d = np.where(small[:, None], chord, d)
+        n = np.where(small, np.hypot(chord[:, 0], chord[:, 1]), n)
+    return d / n[:, None]
+
+
+def _line_dirs(p: np.ndarray) -> np.ndarray:
+    """Unit direction ``(b - a) / |b - a|`` of each row taken as a line."""
+    d = p[:, 2] - p[:, 0]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return d / np.hypot(d[:, 0], d[:, 1])[:, None]
+
+
+def _arc_lengths(p: np.ndarray, quad: np.ndarray) -> np.ndarray:
+    """``arc_length(p[i], quad[i])`` for every row."""
+    d = p[:, 2] - p[:, 0]
+    out = np.hypot(d[:, 0], d[:, 1])
+    qi = np.flatnonzero(quad)
+    t = np.linspace(0.0, 1.0, 65)[:, None]
+    for s in range(0, len(qi), 8192):
+        q = p[qi[s : s + 8192]]
+        pts = (1 - t) ** 2 * q[:, None, 0] + 2 * (1 - t) * t * q[:, None, 1] + t**2 * q[:, None, 2]
+        dd = np.diff(pts, axis=1)
+        out[qi[s : s + 8192]] = np.sum(np.hypot(dd[..., 0], dd[..., 1]), axis=1)  # pairwise per row, as 1-D
+    return out
+
+
+def _end_tangents(els: Elements, e: np.ndarray, end: np.ndarray) -> np.ndarray:
+    """``_end_tangent(els, e[i], end[i])``."""
+    out = _line_dirs(els.p[e])
+    q = els.quad[e]
+    if q.any():
+        out[q] = _tangent_rows(els.p[e[q]], end[q].astype(np.float64))
+    return out
+
+
+def _closest_rows(p: np.ndarray, quad: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``closest_on_element(p[i], quad[i], x[i])`` for every row: ``(t*, distance)``."""
+    m = len(p)
+    t = np.zeros(m)
+    dist = np.zeros(m)
+    li = np.flatnonzero(~quad)
+    if len(li):
+        pl, xl = p[li], x[li]
+        d = pl[:, 2] - pl[:, 0]
+        den = _dot2(d, d)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            tl = np.where(den <= 0, 0.0, np.clip(_dot2(xl - pl[:, 0], d) / den, 0.0, 1.0))
+        r = pl[:, 0] + tl[:, None] * d - xl
+        t[li], dist[li] = tl, np.hypot(r[:, 0], r[:, 1])
+    qi = np.flatnonzero(quad)
+    if len(qi):
+        pq, xq = p[qi], x[qi]
+        ts = np.linspace(0.0, 1.0, 33)[:, None]
+        pts = (1 - ts) ** 2 * pq[:, None, 0] + 2 * (1 - ts) * ts * pq[:, None, 1] + ts**2 * pq[:, None, 2]
+        r = pts - xq[:, None, :]
+        tq = ts[np.argmin(np.hypot(r[..., 0], r[..., 1]), axis=1), 0]
+        d2 = 2 * (pq[:, 2] - 2 * pq[:, 1] + pq[:, 0])
+        live = np.ones(len(qi), dtype=bool)
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            for _ in range(8):  # Newton on (B(t) - x) . B'(t) = 0
+                tt = tq[:, None]
+                b = _bezier_rows(pq, tq)
+                d1 = 2 * (1 - tt) * (pq[:, 1] - pq[:, 0]) + 2 * tt * (pq[:, 2] - pq[:, 1])
+                f = _dot2(b - xq, d1)
+                fp = _dot2(d1, d1) + _dot2(b - xq, d2)
+                live &= ~(np.abs(fp) < 1e-18)
+                if not live.any():
+                    break
+                tq = np.where(live, np.clip(tq - f / fp, 0.0, 1.0), tq)
+        r = _bezier_rows(pq, tq) - xq
+        t[qi], dist[qi] = tq, np.hypot(r[:, 0], r[:, 1])
+    return t, dist
+
+
 # --- flattening ------------------------------------------------------------------------------------
 
 
@@ -188,62 +285,82 @@ def flatten(scene: Scene) -> Elements:
     prof_key: dict[tuple[str, float, float], int] = {}
     profiles: list[np.ndarray] = []
     perturbations: list[dict] = []
-    rows: dict[str, list] = {k: [] for k in ("quad", "p", "path", "seg", "profile", "material", "pert", "s0", "s1")}
     path_elems: list[list[int]] = []
     warnings: list[str] = []
     stats = {"collinear_quads_as_lines": 0}
+    # per element: start, control (the start again for lines), end, quad candidate; per path: its attributes
+    pa: list[tuple[float, float]] = []
+    pc: list[tuple[float, float]] = []
+    pb: list[tuple[float, float]] = []
+    isq: list[bool] = []
+    seg_no: list[int] = []
+    path_rows: list[tuple[int, int, int, int]] = []  # (count, profile, material, perturbation)
 
-    for pi, path in enumerate(scene.paths):
+    for path in scene.paths:
         key = (path.profile, path.width, path.depth)
         if key not in prof_key:
             prof_key[key] = len(profiles)
             profiles.append(scaled_profile(scene.profiles[path.profile], path.width, path.depth))
-        prof = prof_key[key]
         pert = -1
         if path.perturbation is not None:
             pert = len(perturbations)
             perturbations.append(path.perturbation.model_dump())
-        segs = list(path.segments)
-        cur = np.array(path.start, dtype=np.float64)
-        geoms: list[tuple[bool, np.ndarray]] = []
-        for s in segs:
-            to = np.array(s.to, dtype=np.float64)
+        first = len(pa)
+        cur = tuple(map(float, path.start))
+        for s in path.segments:
+            to = tuple(map(float, s.to))
+            pa.append(cur)
+            pb.append(to)
             if isinstance(s, Line):
-                geoms.append((False, np.stack([cur, 0.5 * (cur + to), to])))
+                pc.append(cur)
+                isq.append(False)
             else:
-                ctrl = np.array(s.ctrl, dtype=np.float64)
-                if _collinear_inside(cur, ctrl, to):
-                    stats["collinear_quads_as_lines"] += 1
-                    geoms.append((False, np.stack([cur, 0.5 * (cur + to), to])))
-                else:
-                    geoms.append((True, np.stack([cur, ctrl, to])))
+                pc.append(tuple(map(float, s.ctrl)))
+                isq.append(True)
             cur = to
-        start = np.array(path.start, dtype=np.float64)
+        start = tuple(map(float, path.start))
         if path.closed and math.dist(cur, start) > tol.ZERO_LENGTH:
-            geoms.append((False, np.stack([cur, 0.5 * (cur + start), start])))
-        ids = []
+            pa.append(cur)
+            pb.append(start)
+            pc.append(cur)
+            isq.append(False)
+        k = len(pa) - first
+        seg_no.extend(range(k))
+        path_elems.append(list(range(first, first + k)))
+        path_rows.append((k, prof_key[key], mat_index.get(path.material, 0), pert))
+
+    n = len(pa)
+    A = np.array(pa, dtype=np.float64).reshape(n, 2)
+    C = np.array(pc, dtype=np.float64).reshape(n, 2)
+    B = np.array(pb, dtype=np.float64).reshape(n, 2)
+    quad = np.array(isq, dtype=bool)
+    qi = np.flatnonzero(quad)
+    if len(qi):
+        flat = _collinear_rows(A[qi], C[qi], B[qi])
+        stats["collinear_quads_as_lines"] = int(flat.sum())
+        quad[qi[flat]] = False
+    p = np.stack([A, np.where(quad[:, None], C, 0.5 * (A + B)), B], axis=1)
+    lengths = _arc_lengths(p, quad).tolist()
+    s0 = np.empty(n)
+    s1 = np.empty(n)
+    i = 0
+    for (k, _, _, pert) in path_rows:
         s_acc = 0.0
-        for si, (quad, p) in enumerate(geoms):
-            length = arc_length(p, quad)
-            ids.append(len(rows["quad"]))
-            for k, v in zip(rows, (quad, p, pi, si, prof, mat_index.get(path.material, 0), pert, s_acc,
-                                   s_acc + length), strict=True):
-                rows[k].append(v)
-            s_acc += length
+        for j in range(i, i + k):
+            s0[j] = s_acc
+            s1[j] = s_acc + lengths[j]
+            s_acc += lengths[j]
         if pert >= 0:
             perturbations[pert]["length"] = s_acc
-        path_elems.append(ids)
-
-    n = len(rows["quad"])
-    quad = np.array(rows["quad"], dtype=bool)
-    p = np.array(rows["p"], dtype=np.float64).reshape(n, 3, 2)
-    prof_arr = np.array(rows["profile"], dtype=np.int64)
-    pert_arr = np.array(rows["pert"], dtype=np.int64)
+        i += k
+    rows = np.array(path_rows, dtype=np.int64).reshape(-1, 4)
+    cnt = rows[:, 0]
     els = Elements(
         quad=quad, p=p,
-        path=np.array(rows["path"], dtype=np.int64), seg=np.array(rows["seg"], dtype=np.int64),
-        profile=prof_arr, material=np.array(rows["material"], dtype=np.int64), perturbation=pert_arr,
-        s0=np.array(rows["s0"], dtype=np.float64), s1=np.array(rows["s1"], dtype=np.float64),
+        path=np.repeat(np.arange(len(path_rows), dtype=np.int64), cnt), seg=np.array(seg_no, dtype=np.int64),
+        profile=np.repeat(rows[:, 1], cnt), material=np.repeat(rows[:, 2], cnt),
+        perturbation=np.repeat(rows[:, 3], cnt),
+        s0=s0, s1=s1,
         extent=np.zeros(n), max_h=np.zeros(n), min_h=np.zeros(n), cap=np.zeros(n, dtype=bool),
         profiles=profiles, material_ids=material_ids, perturbations=perturbations,
         warnings=warnings, stats=stats,
@@ -263,8 +380,25 @@ def _collinear_inside(a: np.ndarray, c: np.ndarray, b: np.ndarray) -> bool:
     return off <= tol.COLLINEAR_EPS and 0.0 <= t <= 1.0
 
 
+def _collinear_rows(a: np.ndarray, c: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``_collinear_inside`` of every row."""
+    d = b - a
+    L = np.hypot(d[:, 0], d[:, 1])
+    ca = c - a
+    with np.errstate(divide="ignore", invalid="ignore"):
+        off = np.abs(d[:, 0] * ca[:, 1] - d[:, 1] * ca[:, 0]) / L
+        t = _dot2(ca, d) / (L * L)
+    return (L > tol.ZERO_LENGTH) & (off <= tol.COLLINEAR_EPS) & (0.0 <= t) & (t <= 1.0)
+
+
+def _pert_scales(els: Elements) -> np.ndarray:
+    """Largest perturbation scale of every element (1 without one)."""
+    pm = np.array([perturbation_max(pt) for pt in els.perturbations] + [1.0], dtype=np.float64)
+    return pm[els.perturbation]  # index -1 (none) is the trailing 1.0
+
+
 def _update_bounds(els: Elements) -> None:
-    scale = np.array([perturbation_max(els.perturbations[k]) if k >= 0 else 1.0 for k in els.perturbation])
+    scale = _pert_scales(els)
     if els.n == 0:
         return
     ext = np.array([np.abs(pr[:, 0]).max() for pr in els.profiles])
@@ -293,23 +427,30 @@ def _find_relations(els: Elements, scene: Scene, path_elems: list[list[int]]) ->
     stats = els.stats
     stats.update(corners=0, butt_joins=0, t_junctions=0, caps=0, open_ends=0)
     # corners between consecutive elements of a path
+    pairs: list[tuple[int, int]] = []
     for pi, ids in enumerate(path_elems):
-        pairs = list(zip(ids, ids[1:], strict=False))
+        pairs.extend(zip(ids, ids[1:], strict=False))
         if scene.paths[pi].closed and len(ids) >= 2:
             pairs.append((ids[-1], ids[0]))
-        for a, b in pairs:
-            ta, tb = _end_tangent(els, a, 1), _end_tangent(els, b, 0)
-            phi = math.atan2(_cross(ta, tb), float(ta @ tb))  # signed deflection
+    if pairs:
+        pa = np.array(pairs, dtype=np.int64)
+        ta = _end_tangents(els, pa[:, 0], np.ones(len(pa), dtype=np.int64))
+        tb = _end_tangents(els, pa[:, 1], np.zeros(len(pa), dtype=np.int64))
+        cross = (ta[:, 0] * tb[:, 1] - ta[:, 1] * tb[:, 0]).tolist()
+        dot = _dot2(ta, tb).tolist()
+        ext = els.extent
+        pend = els.p[:, 2]
+        for (a, b), c, d in zip(pairs, cross, dot, strict=True):
+            phi = math.atan2(c, d)  # signed deflection
             if abs(phi) <= tol.CORNER_RAD:
                 continue
-            w = max(els.extent[a], els.extent[b])
+            w = max(ext[a], ext[b])
             if math.cos(abs(phi) / 2) < 1.0 / tol.MITER_LIMIT:
                 stats["butt_joins"] += 1
                 continue
             miter = w / math.cos(abs(phi) / 2)
             side = SIDE_RIGHT if phi > 0 else SIDE_LEFT  # left turn: the outer side is the right
-            at = tuple(els.p[a][2])
-            rel.append(Relation(CORNER, a, 1, side, b, 0, side, at, miter))
+            rel.append(Relation(CORNER, a, 1, side, b, 0, side, tuple(pend[a]), miter))
             stats["corners"] += 1
     # path ends: intersected ends (T junctions) or caps
     ends: list[tuple[int, int, int]] = []  # (path, element, end)
@@ -318,19 +459,26 @@ def _find_relations(els: Elements, scene: Scene, path_elems: list[list[int]]) ->
             continue
         ends.append((pi, ids[0], 0))
         ends.append((pi, ids[-1], 1))
-    free = {(e, end) for _, e, end in ends}
     end_profiles: dict[int, np.ndarray | None] = {}
     index = _CentrelineIndex(els)
+    hits = _through_elements(els, index, ends)
     cap_rows: list[tuple[np.ndarray, int, int]] = []  # (end profile, ending element, end)
-    for pi, e, end in ends:
+    tj = [i for i, h in enumerate(hits) if h is not None]
+    if tj:
+        e_t = np.array([ends[i][1] for i in tj], dtype=np.int64)
+        end_t = np.array([ends[i][2] for i in tj], dtype=np.int64)
+        b_t = np.array([hits[i][0] for i in tj], dtype=np.int64)
+        x_t = els.p[e_t, 2 * end_t]
+        t_out = _end_tangents(els, e_t, end_t) * np.where(end_t == 1, 1, -1)[:, None]
+        inner = x_t - t_out * np.maximum(els.extent[e_t], 1e-6)[:, None]  # a point of the ending element
+        side_of_b = _side_rows(els, b_t, inner).tolist()
+    tj_at = {i: k for k, i in enumerate(tj)}
+    for i, (pi, e, end) in enumerate(ends):
         x = els.p[e][2 * end]
-        hit = _through_element(els, index, e, x, free)
+        hit = hits[i]
         if hit is not None:
             b, dist = hit
-            t_out = _end_tangent(els, e, end) * (1 if end == 1 else -1)
-            inner = x - t_out * max(els.extent[e], 1e-6)  # a point of the ending element
-            _, _, side_of_b = _side_of(els, b, inner)
-            far = SIDE_RIGHT if side_of_b > 0 else SIDE_LEFT
+            far = SIDE_RIGHT if side_of_b[tj_at[i]] > 0 else SIDE_LEFT
             reach = dist + els.extent[e]
             rel.append(Relation(TJUNCTION, e, end, SIDE_BOTH, b, 0, far, tuple(x), reach))
             stats["t_junctions"] += 1
@@ -364,6 +512,20 @@ def _side_of(els: Elements, b: int, x: np.ndarray) -> tuple[float, float, float]
     return t, dist, _cross(tan, x - pt)
 
 
+def _side_rows(els: Elements, b: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """The signed offset of ``_side_of(els, b[i], x[i])``."""
+    p, q = els.p[b], els.quad[b]
+    t, _ = _closest_rows(p, q, x)
+    tan = _line_dirs(p)
+    d = p[:, 2] - p[:, 0]
+    pt = p[:, 0] + t[:, None] * d
+    if q.any():
+        tan[q] = _tangent_rows(p[q], t[q])
+        pt[q] = _bezier_rows(p[q], t[q])
+    r = x - pt
+    return tan[:, 0] * r[:, 1] - tan[:, 1] * r[:, 0]
+
+
 class _CentrelineIndex:
     """Points sampled along every element's centreline in a k-d tree, to find elements near a point."""
 
@@ -373,7 +535,7 @@ class _CentrelineIndex:
         if n == 0:
             self.tree, self.owner = None, np.zeros(0, dtype=np.int64)
             return
-        lengths = np.array([arc_length(els.p[e], bool(els.quad[e])) for e in range(n)])
+        lengths = _arc_lengths(els.p, els.quad)
         counts = np.maximum(2, np.ceil(lengths / self.spacing).astype(np.int64) + 1)
         self.owner = np.repeat(np.arange(n), counts)
         starts = np.cumsum(counts) - counts
@@ -389,6 +551,19 @@ class _CentrelineIndex:
         if self.tree is None:
             return np.zeros(0, dtype=np.int64)
         return np.unique(self.owner[self.tree.query_ball_point(x, self.max_reach)])
+
+    def near_many(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``near`` of every row of ``x`` (m, 2): ``(row, element)`` pairs sorted by row then element."""
+        if self.tree is None or len(x) == 0:
+            return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
+        found = self.tree.query_ball_point(x, self.max_reach)
+        sizes = np.fromiter((len(f) for f in found), dtype=np.int64, count=len(found))
+        if sizes.sum() == 0:
+            return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
+        pts = np.fromiter((i for f in found for i in f), dtype=np.int64, count=int(sizes.sum()))
+        n = len(self.owner)
+        key = np.unique(np.repeat(np.arange(len(x), dtype=np.int64), sizes) * n + self.owner[pts])
+        return key // n, key % n
 
 
 def _through_element(
@@ -412,6 +587,41 @@ def _through_element(
     return None if best is None else (best[1], best[2])
 
 
+def _through_elements(
+    els: Elements, index: _CentrelineIndex, ends: list[tuple[int, int, int]]
+) -> list[tuple[int, float] | None]:
+    """``_through_element`` of every ``(path, element, end)`` of ``ends`` (the free ends), at once."""
+    out: list[tuple[int, float] | None] = [None] * len(ends)
+    if not ends:
+        return out
+    arr = np.array(ends, dtype=np.int64)
+    e_all, end_all = arr[:, 1], arr[:, 2]
+    free0 = np.zeros(els.n, dtype=bool)
+    free1 = np.zeros(els.n, dtype=bool)
+    free0[e_all[end_all == 0]] = True
+    free1[e_all[end_all == 1]] = True
+    x_all = els.p[e_all, 2 * end_all]
+    row, b = index.near_many(x_all)
+    e = e_all[row]
+    keep = (b != e) & ~((els.path[e] == els.path[b]) & (np.abs(els.seg[e] - els.seg[b]) <= 1))
+    row, b = row[keep], b[keep]
+    if len(row) == 0:
+        return out
+    t, dist = _closest_rows(els.p[b], els.quad[b], x_all[row])
+    limit = tol.T_JUNCTION_FRACTION * els.extent[b]
+    keep = ~(dist > limit) & ~(((t <= 0.0) & free0[b]) | ((t >= 1.0) & free1[b]))
+    row, b, dist, limit = row[keep], b[keep], dist[keep], limit[keep]
+    if len(row) == 0:
+        return out
+    score = dist / np.maximum(limit, 1e-300)
+    order = np.lexsort((b, score, row))  # per end: the lowest score, the first element on a tie
+    row, b, dist = row[order], b[order], dist[order]
+    first = np.flatnonzero(np.concatenate([[True], row[1:] != row[:-1]]))
+    for r, bb, d in zip(row[first].tolist(), b[first].tolist(), dist[first].tolist(), strict=True):
+        out[r] = (bb, d)
+    return out
+
+
 def _adjacent(els: Elements, a: int, b: int) -> bool:
     return els.path[a] == els.path[b] and abs(int(els.seg[a]) - int(els.seg[b])) <= 1
 
@@ -420,41 +630,46 @@ def _append_caps(els: Elements, rows: list[tuple[np.ndarray, int, int]]) -> list
     """Append the perpendicular cap element of each ``(end profile, element, end)``; returns their ids."""
     if not rows:
         return []
-    new: dict[str, list] = {k: [] for k in ("p", "profile", "src", "s", "extent", "max_h", "min_h")}
     stored: dict[int, int] = {}  # id(end profile) -> its index in els.profiles (end profiles are shared)
-    for q, e, end in rows:
-        x = els.p[e][2 * end]
-        t_out = _end_tangent(els, e, end) * (1 if end == 1 else -1)
-        d = np.array([t_out[1], -t_out[0]])  # beyond the end is the cap's left
-        half = max(float(np.abs(els.profiles[els.profile[e]][:, 0]).max()), 1e-9)
-        a, b = x - d * half, x + d * half
+    qinfo: dict[int, tuple[float, float, float]] = {}  # id -> (|offset| max, max h, min h) of the end profile
+    prof_of: list[int] = []
+    for q, _, _ in rows:
         if id(q) not in stored:
             els.profiles.append(q)
             stored[id(q)] = len(els.profiles) - 1
-        k = els.perturbation[e]
-        scale = perturbation_max(els.perturbations[k]) if k >= 0 else 1.0
-        new["p"].append(np.stack([a, 0.5 * (a + b), b]))
-        new["profile"].append(stored[id(q)])
-        new["src"].append(e)
-        new["s"].append(els.s1[e] if end == 1 else els.s0[e])
-        new["extent"].append(max(half, float(np.abs(q[:, 0]).max())) * scale)
-        new["max_h"].append(max(0.0, float(q[:, 1].max())) * scale)
-        new["min_h"].append(min(0.0, float(q[:, 1].min())) * scale)
-    src = np.array(new["src"])
+            qinfo[id(q)] = (float(np.abs(q[:, 0]).max()), max(0.0, float(q[:, 1].max())),
+                            min(0.0, float(q[:, 1].min())))
+        prof_of.append(id(q))
+    src = np.array([e for _, e, _ in rows], dtype=np.int64)
+    end = np.array([x for _, _, x in rows], dtype=np.int64)
+    x = els.p[src, 2 * end]
+    t_out = _end_tangents(els, src, end) * np.where(end == 1, 1, -1)[:, None]
+    d = np.stack([t_out[:, 1], -t_out[:, 0]], axis=1)  # beyond the end is the cap's left
+    half_of = {k: max(float(np.abs(pr[:, 0]).max()), 1e-9) for k in np.unique(els.profile[src]).tolist()
+               for pr in (els.profiles[k],)}
+    half = np.array([half_of[k] for k in els.profile[src].tolist()])
+    a, b = x - d * half[:, None], x + d * half[:, None]
+    scale = _pert_scales(els)[src].tolist()
+    ext, mx, mn = [], [], []
+    for qid, h, s in zip(prof_of, half.tolist(), scale, strict=True):
+        qe, qh, ql = qinfo[qid]
+        ext.append(max(h, qe) * s)
+        mx.append(qh * s)
+        mn.append(ql * s)
     m = len(rows)
     first = els.n
     els.quad = np.concatenate([els.quad, np.zeros(m, dtype=bool)])
-    els.p = np.concatenate([els.p, np.array(new["p"])])
+    els.p = np.concatenate([els.p, np.stack([a, 0.5 * (a + b), b], axis=1)])
     els.path = np.concatenate([els.path, els.path[src]])
     els.seg = np.concatenate([els.seg, -np.ones(m, dtype=np.int64)])
-    els.profile = np.concatenate([els.profile, np.array(new["profile"], dtype=np.int64)])
+    els.profile = np.concatenate([els.profile, np.array([stored[q] for q in prof_of], dtype=np.int64)])
     els.material = np.concatenate([els.material, els.material[src]])
     els.perturbation = np.concatenate([els.perturbation, els.perturbation[src]])
-    s = np.array(new["s"])
+    s = np.where(end == 1, els.s1[src], els.s0[src])
     els.s0 = np.concatenate([els.s0, s])
     els.s1 = np.concatenate([els.s1, s])
-    els.extent = np.concatenate([els.extent, np.array(new["extent"])])
-    els.max_h = np.concatenate([els.max_h, np.array(new["max_h"])])
-    els.min_h = np.concatenate([els.min_h, np.array(new["min_h"])])
+    els.extent = np.concatenate([els.extent, np.array(ext)])
+    els.max_h = np.concatenate([els.max_h, np.array(mx)])
+    els.min_h = np.concatenate([els.min_h, np.array(mn)])
     els.cap = np.concatenate([els.cap, np.ones(m, dtype=bool)])
     return list(range(first, first + m))

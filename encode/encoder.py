@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from . import tolerances as tol
-from .elements import Elements, arc_length, flatten
+from .elements import Elements, _arc_lengths, flatten
 from .exr import Encoded
 from .grid import auto_resolution, chords, cover
 from .pack import pack
@@ -84,7 +84,7 @@ def encode_scene(
     real = ~els.cap
     size = parse_grid(grid)
     if size is None:
-        lengths = np.array([arc_length(els.p[e], bool(els.quad[e])) for e in np.nonzero(real)[0]])
+        lengths = _arc_lengths(els.p[real], els.quad[real])  # arc_length of each, vectorized
         n = auto_resolution(els.extent[real], lengths)
         size = (n, n)
     nu, nv = size

@@ -92,6 +92,52 @@ def rect_segment_distance(
     return np.where(ox & oy & on, 0.0, dist)
 
 
+def _within(
+    x0: np.ndarray, y0: np.ndarray, cu: float, cv: float, rep: np.ndarray, piece: tuple[np.ndarray, ...],
+    a: np.ndarray, b: np.ndarray, radius: np.ndarray,
+) -> np.ndarray:
+    """``rect_segment_distance(x0, y0, x0 + cu, y0 + cv, a[rep], b[rep]) <= radius[rep]``, decided by cheap
+    bounds where they are clear and by that function only in a thin band around the radius (the bounds
+    err by ~1e-15; the band is 1e-9). ``piece`` holds ``a``'s coordinates, ``b - a`` and ``|b - a|²``.
+
+    Upper bound: the distance from the cell to the segment's point closest to the cell's centre.
+    Lower bound: the larger of the distances from the cell to the segment's line and to its box.
+    """
+    band = 1e-9
+    pax, pay, pdx, pdy, pden = piece
+    ax, ay, dx, dy, den = pax[rep], pay[rep], pdx[rep], pdy[rep], pden[rep]
+    rb = radius[rep] - band
+    cx, cy = x0 + 0.5 * cu, y0 + 0.5 * cv
+    t = ((cx - ax) * dx + (cy - ay) * dy) / np.maximum(den, 1e-300)
+    np.clip(t, 0.0, 1.0, out=t)
+    ux = np.abs(ax + t * dx - cx) - 0.5 * cu
+    uy = np.abs(ay + t * dy - cy) - 0.5 * cv
+    np.maximum(ux, 0.0, out=ux)
+    np.maximum(uy, 0.0, out=uy)
+    keep = (ux * ux + uy * uy <= rb * np.abs(rb)) & (rb >= 0)
+    rest = np.flatnonzero(~keep)
+    if len(rest) == 0:
+        return keep
+    ax, ay, dx, dy, den = ax[rest], ay[rest], dx[rest], dy[rest], den[rest]
+    bx, by = ax + dx, ay + dy
+    rx0, ry0 = x0[rest], y0[rest]
+    rx1, ry1 = rx0 + cu, ry0 + cv
+    gx = np.maximum(np.maximum(np.minimum(ax, bx) - rx1, rx0 - np.maximum(ax, bx)), 0.0)
+    gy = np.maximum(np.maximum(np.minimum(ay, by) - ry1, ry0 - np.maximum(ay, by)), 0.0)
+    lb = np.hypot(gx, gy)
+    L = np.sqrt(den)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        line = (np.abs((rx0 + 0.5 * cu - ax) * dy - (ry0 + 0.5 * cv - ay) * dx)
+                - 0.5 * (np.abs(dy) * cu + np.abs(dx) * cv)) / L
+    lb = np.where(L > 0, np.maximum(lb, np.nan_to_num(line, nan=0.0, posinf=0.0, neginf=0.0)), lb)
+    unsure = rest[lb <= radius[rep[rest]] + band]
+    if len(unsure):
+        x, y, k = x0[unsure], y0[unsure], rep[unsure]
+        d = rect_segment_distance(x, y, x + cu, y + cv, a[k], b[k])
+        keep[unsure] = d <= radius[k]
+    return keep
+
+
 def cover(
     a: np.ndarray, b: np.ndarray, radius: np.ndarray, owner: np.ndarray, nu: int, nv: int
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -127,6 +173,9 @@ def cover(
     total = int(cnt.sum())
     out_cells: list[np.ndarray] = []
     out_owner: list[np.ndarray] = []
+    dxy = sb - sa
+    piece = (sa[:, 0].copy(), sa[:, 1].copy(), dxy[:, 0].copy(), dxy[:, 1].copy(),
+             dxy[:, 0] * dxy[:, 0] + dxy[:, 1] * dxy[:, 1])
     # process in batches to bound memory
     order = np.arange(len(cnt))
     starts = np.cumsum(cnt) - cnt
@@ -142,21 +191,23 @@ def cover(
             continue
         rep = np.repeat(sel, c)
         local = np.arange(c.sum()) - np.repeat(np.cumsum(c) - c, c)
-        ii = i0[rep] + local % wi[rep]
-        jj = j0[rep] + local // wi[rep]
-        x0, y0 = ii * cu, jj * cv
-        d = rect_segment_distance(x0, y0, x0 + cu, y0 + cv, sa[rep], sb[rep])
-        keep = d <= r[rep]
+        w = wi[rep]
+        row = local // w
+        ii = i0[rep] + (local - row * w)
+        jj = j0[rep] + row
+        keep = _within(ii * cu, jj * cv, cu, cv, rep, piece, sa, sb, r)
         out_cells.append((jj * nu + ii)[keep])
-        out_owner.append(own[rep][keep])
+        out_owner.append(own[rep[keep]])
         s = e
     del total
     if not out_cells:
         return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
     cells = np.concatenate(out_cells)
     owners = np.concatenate(out_owner)
-    key = np.unique(cells * (int(owner.max()) + 1) + owners)
     m = int(owner.max()) + 1
+    key = cells * m + owners
+    key.sort()
+    key = key[np.concatenate([[True], key[1:] != key[:-1]])]
     return key // m, key % m
 
 

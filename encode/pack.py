@@ -65,18 +65,27 @@ CROSSING_MIN_SIN = 1e-9
 _PAIR_BATCH = 1 << 20  # pairs expanded at a time (bounds memory)
 
 
-def _pairs_within(starts: np.ndarray, counts: np.ndarray):
+def _pairs_within(starts: np.ndarray, counts: np.ndarray, done: np.ndarray | None = None):
     """Yield ``(x, y, g)``: every pair ``x < y`` of positions ``starts[g] … starts[g] + counts[g] - 1`` of each
     group ``g`` (groups with fewer than two members give none), in batches, through ``np.triu_indices`` per
-    distinct count."""
+    distinct count. With ``done`` (a bool array over the groups, updated by the caller between batches),
+    the remaining pairs of groups marked done are skipped."""
     for k in np.unique(counts[counts > 1]).tolist():
         groups = np.flatnonzero(counts == k)
         ii, jj = np.triu_indices(k, 1)
-        per = max(1, _PAIR_BATCH // len(ii))
-        for s in range(0, len(groups), per):
-            g = groups[s : s + per]
-            base = starts[g][:, None]
-            yield (base + ii).ravel(), (base + jj).ravel(), np.repeat(g, len(ii))
+        step = len(ii) if done is None else min(len(ii), 8)
+        s = 0
+        while s < len(ii) and len(groups):
+            if done is not None:
+                groups = groups[~done[groups]]
+            ci, cj = ii[s : s + step], jj[s : s + step]
+            per = max(1, _PAIR_BATCH // len(ci))
+            for b in range(0, len(groups), per):
+                g = groups[b : b + per]
+                base = starts[g][:, None]
+                yield (base + ci).ravel(), (base + cj).ravel(), np.repeat(g, len(ci))
+            s += step
+            step *= 2
 
 
 def crossing_cells(els: Elements, lists: CellLists, nu: int, nv: int) -> np.ndarray:
@@ -108,16 +117,28 @@ def crossing_cells(els: Elements, lists: CellLists, nu: int, nv: int) -> np.ndar
     ci, cj = lists.cells % nu, lists.cells // nu
     rx0, rx1, ry0, ry1 = ci / nu, (ci + 1) / nu, cj / nv, (cj + 1) / nv
     e, c = lists.elem[ent], cell_of_entry[ent]
-    rep = np.repeat(np.arange(len(ent)), nch[e])
+    # the element's box must reach the cell (its chords lie in it) ...
+    has = nch > 0
+    elo = np.zeros((els.n, 2))
+    ehi = np.zeros((els.n, 2))
+    elo[has] = np.minimum.reduceat(clo, first[has])
+    ehi[has] = np.maximum.reduceat(chi, first[has])
+    near = ((elo[e, 0] <= rx1[c] + slack) & (ehi[e, 0] >= rx0[c] - slack)
+            & (elo[e, 1] <= ry1[c] + slack) & (ehi[e, 1] >= ry0[c] - slack))
+    sel = np.flatnonzero(near)
+    e_all, c_all = e, c
+    e, c = e[sel], c[sel]
+    # ... and then each of its chords
+    rep = np.repeat(np.arange(len(sel)), nch[e])
     ch = first[e][rep] + (np.arange(len(rep)) - np.repeat(np.cumsum(nch[e]) - nch[e], nch[e]))
     cr = c[rep]
     reach = ((clo[ch, 0] <= rx1[cr] + slack) & (chi[ch, 0] >= rx0[cr] - slack)
              & (clo[ch, 1] <= ry1[cr] + slack) & (chi[ch, 1] >= ry0[cr] - slack))
-    ch, rep = ch[reach], rep[reach]  # chords that reach their cell, grouped by entry (list order)
+    ch, rep = ch[reach], sel[rep[reach]]  # chords that reach their cell, grouped by entry (list order)
     kcnt = np.bincount(rep, minlength=len(ent))
     live = np.flatnonzero(kcnt > 0)  # entries with a chord in the cell, still in list order
     kstart = (np.cumsum(kcnt) - kcnt)[live]
-    kcnt, le, lc = kcnt[live], e[live], c[live]
+    kcnt, le, lc = kcnt[live], e_all[live], c_all[live]
     if len(live) < 2:
         return out
     blo = np.minimum.reduceat(clo[ch], kstart)  # box of each entry's chords in its cell
@@ -125,8 +146,7 @@ def crossing_cells(els: Elements, lists: CellLists, nu: int, nv: int) -> np.ndar
     per_cell = np.bincount(lc, minlength=nc)
     cell_start = np.cumsum(per_cell) - per_cell
 
-    hits: list[np.ndarray] = []
-    for x, y, _ in _pairs_within(cell_start, per_cell):
+    for x, y, _ in _pairs_within(cell_start, per_cell, out):  # a cell found crossing needs no more pairs
         ea, eb, cc = le[x], le[y], lc[x]
         # different paths, and the boxes of their chords in the cell meet inside the cell
         keep = ((els.path[ea] != els.path[eb])
@@ -145,8 +165,10 @@ def crossing_cells(els: Elements, lists: CellLists, nu: int, nv: int) -> np.ndar
         ca = ch[kstart[x][pair] + loc // nb_[pair]]
         cb = ch[kstart[y][pair] + loc % nb_[pair]]
         cp = cc[pair]
-        meet = ((np.maximum(np.maximum(clo[ca, 0], clo[cb, 0]), rx0[cp]) <= np.minimum(np.minimum(chi[ca, 0], chi[cb, 0]), rx1[cp]) + 2 * slack)
-                & (np.maximum(np.maximum(clo[ca, 1], clo[cb, 1]), ry0[cp]) <= np.minimum(np.minimum(chi[ca, 1], chi[cb, 1]), ry1[cp]) + 2 * slack))
+        meet = ((np.maximum(np.maximum(clo[ca, 0], clo[cb, 0]), rx0[cp])
+                 <= np.minimum(np.minimum(chi[ca, 0], chi[cb, 0]), rx1[cp]) + 2 * slack)
+                & (np.maximum(np.maximum(clo[ca, 1], clo[cb, 1]), ry0[cp])
+                   <= np.minimum(np.minimum(chi[ca, 1], chi[cb, 1]), ry1[cp]) + 2 * slack))
         ca, cb, cp, pa, pb = ca[meet], cb[meet], cp[meet], ea[pair[meet]], eb[pair[meet]]
         if len(ca) == 0:
             continue
@@ -168,10 +190,66 @@ def crossing_cells(els: Elements, lists: CellLists, nu: int, nv: int) -> np.ndar
         ii, jj = ci[cp], cj[cp]
         inside = ((xx[:, 0] >= ii / nu) & (xx[:, 0] <= (ii + 1) / nu) & (xx[:, 1] >= jj / nv)
                   & (xx[:, 1] <= (jj + 1) / nv))
-        hits.append(cp[hit & inside])
-    if hits:
-        out[np.concatenate(hits)] = True
+        out[cp[hit & inside]] = True
     return out
+
+
+def _ranges(starts: np.ndarray, counts: np.ndarray) -> np.ndarray:
+    """``concatenate([arange(s, s + c) for s, c in zip(starts, counts)])``."""
+    counts = counts.astype(np.int64)
+    total = int(counts.sum())
+    return np.repeat(starts.astype(np.int64) - (np.cumsum(counts) - counts), counts) + np.arange(total, dtype=np.int64)
+
+
+def _dedupe_lists_slow(lists: CellLists) -> tuple[np.ndarray, np.ndarray]:
+    nc = len(lists.cells)
+    packed_entries = np.stack([lists.elem, lists.q1, lists.q2], axis=1).astype(np.int64)
+    seen: dict[bytes, int] = {}
+    unique_of = np.empty(nc, dtype=np.int64)
+    uniq_cells: list[int] = []
+    for c in range(nc):
+        s0 = int(lists.starts[c])
+        kb = packed_entries[s0 : s0 + int(lists.counts[c])].tobytes()
+        u = seen.get(kb)
+        if u is None:
+            u = len(uniq_cells)
+            seen[kb] = u
+            uniq_cells.append(c)
+        unique_of[c] = u
+    return unique_of, np.array(uniq_cells, dtype=np.int64)
+
+
+def _dedupe_lists(lists: CellLists) -> tuple[np.ndarray, np.ndarray]:
+    """Cells with identical lists (element, q1, q2 per position) share one run: ``(unique_of, uc)``, the run
+    of each cell (numbered in order of first appearance) and the first cell of each run."""
+    nc = len(lists.cells)
+    if nc == 0:
+        return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
+    if int(lists.elem.max(initial=0)) >= 1 << 40:
+        return _dedupe_lists_slow(lists)
+    v = (lists.elem.astype(np.int64) << 10) | (lists.q1.astype(np.int64) << 5) | lists.q2.astype(np.int64)
+    cell_of = np.repeat(np.arange(nc), lists.counts)
+    pos = np.arange(len(v)) - lists.starts[cell_of]
+    hv = v.astype(np.uint64)
+    with np.errstate(over="ignore"):
+        h = []
+        for mult, add in ((0x9E3779B97F4A7C15, 0x632BE59BD9B4E019), (0xC2B2AE3D27D4EB4F, 0x165667B19E3779F9)):
+            x = (hv + np.uint64(add)) * np.uint64(mult)
+            x ^= x >> np.uint64(29)
+            x *= (pos.astype(np.uint64) + np.uint64(1)) * np.uint64(0xFF51AFD7ED558CCD) | np.uint64(1)
+            h.append(np.add.reduceat(x, lists.starts) if len(x) else np.zeros(nc, dtype=np.uint64))
+    keys = np.stack([lists.counts.astype(np.uint64), h[0], h[1]], axis=1)
+    _, first, inv = np.unique(keys, axis=0, return_index=True, return_inverse=True)
+    inv = inv.reshape(-1)
+    rank = np.empty(len(first), dtype=np.int64)
+    rank[np.argsort(first, kind="stable")] = np.arange(len(first))
+    unique_of = rank[inv]
+    uc = np.sort(first).astype(np.int64)
+    # verify (a hash collision would merge different lists): every cell equals its run's first cell
+    rep = uc[unique_of]
+    if not np.array_equal(v, v[lists.starts[rep][cell_of] + pos]):
+        return _dedupe_lists_slow(lists)
+    return unique_of, uc
 
 
 def pack(scene: Scene, els: Elements, lists: CellLists, nu: int, nv: int) -> Packed:
@@ -201,22 +279,8 @@ def pack(scene: Scene, els: Elements, lists: CellLists, nu: int, nv: int) -> Pac
 
     # deduplicate identical lists (element, q1, q2 per position)
     nc = len(lists.cells)
-    packed_entries = np.stack([lists.elem, lists.q1, lists.q2], axis=1).astype(np.int64)
-    seen: dict[bytes, int] = {}
-    unique_of = np.empty(nc, dtype=np.int64)
-    uniq_cells: list[int] = []
-    for c in range(nc):
-        s0 = int(lists.starts[c])
-        kb = packed_entries[s0 : s0 + int(lists.counts[c])].tobytes()
-        u = seen.get(kb)
-        if u is None:
-            u = len(uniq_cells)
-            seen[kb] = u
-            uniq_cells.append(c)
-        unique_of[c] = u
-    uc = np.array(uniq_cells, dtype=np.int64)
-    ent = np.concatenate([np.arange(lists.starts[c], lists.starts[c] + lists.counts[c]) for c in uc]) if len(uc) \
-        else np.zeros(0, dtype=np.int64)
+    unique_of, uc = _dedupe_lists(lists)
+    ent = _ranges(lists.starts[uc], lists.counts[uc])
     E = lists.elem[ent]
     L = np.where(els.quad[E], 3, 2) if len(E) else np.zeros(0, dtype=np.int64)
     rec_off = 2 + np.concatenate([[0], np.cumsum(L)[:-1]]) if len(E) else np.zeros(0, dtype=np.int64)

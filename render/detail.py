@@ -181,7 +181,10 @@ def read_encoded_file(path: str | Path) -> Detail:
         from path_detail.encode.exr import read_encoded
     except ImportError as exc:
         raise InputError(f"{path}: the encoder's EXR reader (path_detail.encode.exr) is not available") from exc
-    result = read_encoded(path)
+    try:
+        result = read_encoded(path)
+    except ValueError as exc:  # the encoder's EncodedReadError: one line naming the file
+        raise InputError(" ".join(str(exc).split())) from exc
     return _as_detail(result, str(path))
 
 
@@ -230,10 +233,11 @@ def _encode_to(source: Path, dest: Path, **options: Any) -> None:
     except ImportError as exc:
         raise InputError(f"{source}: the encoder (path_detail.encode.encoder) is not available") from exc
     result = encode_file(source, **options)
+    encoded = getattr(result, "encoded", result)  # EncodeResult carries the textures in .encoded
     dest.parent.mkdir(parents=True, exist_ok=True)
     tmp = dest.with_name(f".{dest.name}.{os.getpid()}.tmp.exr")
     try:
-        write_encoded(tmp, result)
+        write_encoded(tmp, encoded)
         os.replace(tmp, dest)
     finally:
         if tmp.exists():

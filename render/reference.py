@@ -12,6 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+
 from path_detail.encode.elements import Elements
 from path_detail.encode.paths import Scene
 from path_detail.encode.solid import Solid, profile_regions

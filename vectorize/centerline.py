@@ -257,8 +257,12 @@ def build_chains(g: Graph, depth: np.ndarray, shape: tuple[int, int]) -> list[Ch
     # --- through pairing ---------------------------------------------------------------------------
     partner: dict[tuple[int, int], tuple[int, int]] = {}
     cos_max = math.cos(math.radians(THROUGH_ANGLE_DEG))
+    by_node: dict[int, list[tuple[int, int]]] = {}
+    for key in branch_dir:
+        e = g.edges[key[0]]
+        by_node.setdefault(e.a if key[1] == 0 else e.b, []).append(key)
     for nid in junctions:
-        ends = [k for k in branch_dir if (g.edges[k[0]].a if k[1] == 0 else g.edges[k[0]].b) == nid]
+        ends = by_node.get(nid, [])
         cand = []
         for i, a in enumerate(ends):
             for b in ends[i + 1 :]:

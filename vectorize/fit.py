@@ -83,10 +83,12 @@ def fit_quad(p: np.ndarray, iterations: int = 5) -> tuple[np.ndarray, float]:
     c = (bw @ (p - (1 - t)[:, None] ** 2 * p0 - (t**2)[:, None] * p2)) / den
     grid = np.linspace(0.0, 1.0, 65)
     gb = np.stack([(1 - grid) ** 2, 2 * grid * (1 - grid), grid**2], axis=1)
-    for _ in range(iterations):
-        curve = gb @ np.stack([p0, c, p2])
-        d2 = ((p[:, None, :] - curve[None, :, :]) ** 2).sum(axis=2)
-        t = _project_quad(p, p0, c, p2, grid[np.argmin(d2, axis=1)])
+    for it in range(iterations):
+        if it == 0:  # a global look-up once; afterwards the control point moves little: Newton suffices
+            curve = gb @ np.stack([p0, c, p2])
+            d2 = ((p[:, None, :] - curve[None, :, :]) ** 2).sum(axis=2)
+            t = grid[np.argmin(d2, axis=1)]
+        t = _project_quad(p, p0, c, p2, t)
         q = (1 - t)[:, None] ** 2 * p0 + (2 * t * (1 - t))[:, None] * c + (t**2)[:, None] * p2
         tan = 2 * (1 - t)[:, None] * (c - p0) + 2 * t[:, None] * (p2 - c)
         tan /= np.maximum(np.linalg.norm(tan, axis=1, keepdims=True), 1e-12)
@@ -245,7 +247,12 @@ def fit_chain(points: np.ndarray, tol: float = 0.5, closed: bool = False, corner
             segs += greedy(piece, tol)
     for a, b in zip(segs, segs[1:], strict=False):
         b.p0 = a.p1
-    return [s for s in segs if np.linalg.norm(s.p1 - s.p0) > 1e-9 or s.ctrl is not None]
+    segs = [s for s in segs if np.linalg.norm(s.p1 - s.p0) > 1e-9 or s.ctrl is not None]
+    # the points left out beside a corner must be within the tolerance too; a tight smooth bend is not a
+    # corner: fit it without splitting
+    if len(pieces) > 1 and distances(segs, p, 0.02).max() > 3.0 * max(tol, 0.5):
+        return greedy(p, tol)
+    return segs
 
 
 def sample(segs: list[Seg], spacing: float = 0.25) -> np.ndarray:

@@ -9,15 +9,13 @@ Rec. 709 luminance; alpha is ignored unless ``alpha="height"`` (the alpha channe
 
 Arrays are ``(H, W) float32`` indexed ``[row, col]``; row 0 is the top of the image (``v = 1``).
 
-The base surface is estimated twice. First a ``base_window``² median of the denoised heights (features are
-the minority of any window, so the median is the base; it reproduces a plane -- a tilted base), refined by
-a normalized convolution of the featureless pixels (which interpolates the base under grooves and ridges
-and follows an uneven base). The features this finds give the widest feature's width, and the final base
-is ``closing(opening(h))`` with a flat square just wider than that (about four half-widths), refined the
-same way: it reproduces planes and terraces between base levels exactly, and its small window follows an
-uneven base closely. Grooves and ridges are thus measured against the local base, not a global level.
-``base_window`` must exceed the widest feature and stay below the spacing at which features cover half
-of the surface.
+The base surface is a ``base_window``² median of the denoised heights (features are the minority of any
+window, so the median is the base; it reproduces a plane -- a tilted base -- and keeps a terrace between
+two base levels), refined by a normalized convolution of the featureless pixels (which interpolates the
+base under grooves and ridges and follows an uneven base). Grooves and ridges are thus measured against
+the local base, not a global level. ``base_window`` must exceed the widest feature and stay below the
+spacing at which features cover half of the surface. (A flat closing/opening was tried as well: it keeps
+terraces exactly, but on a slope it sinks beside every groove by about slope x width.)
 """
 
 from __future__ import annotations
@@ -39,6 +37,9 @@ DEFAULT_SCALE = 0.05
 DEFAULT_MAX_SIZE = 4096
 #: grooves (ridges) are ignored when their amplitude is below this fraction of the ridges' (grooves').
 RELATIVE_FLOOR = 0.25
+#: hysteresis thresholds of the feature masks, as fractions of the side's amplitude (and at least 3σ / 6σ)
+LOW_FRACTION = 0.1
+HIGH_FRACTION = 0.2
 #: Rec. 709 luminance weights.
 LUMA = (0.2126, 0.7152, 0.0722)
 
@@ -165,44 +166,37 @@ def denoise(h: np.ndarray, sigma: float = 0.8) -> np.ndarray:
     return cv2.GaussianBlur(h.astype(np.float32), (0, 0), sigma, borderType=cv2.BORDER_REFLECT)
 
 
+def pad_odd(h: np.ndarray, p: int) -> np.ndarray:
+    """Pad by ``p`` on every side with the odd reflection ``2 h(edge) - h(mirror)``, which continues a
+    plane (a tilted base) exactly, unlike the even reflection or replication."""
+    p = int(min(p, h.shape[0] - 1, h.shape[1] - 1))
+    if p <= 0:
+        return h
+    top = 2 * h[:1] - h[p:0:-1]
+    bottom = 2 * h[-1:] - h[-2 : -p - 2 : -1]
+    v = np.concatenate([top, h, bottom], axis=0)
+    left = 2 * v[:, :1] - v[:, p:0:-1]
+    right = 2 * v[:, -1:] - v[:, -2 : -p - 2 : -1]
+    return np.concatenate([left, v, right], axis=1)
+
+
 def base_surface(h: np.ndarray, window: int, sigma: float = 0.0) -> np.ndarray:
-    """First estimate of the base surface of ``h`` ``(H, W) float32``: a ``window``² median (computed on
-    256 levels of the value range, which is fast at any window), refined by :func:`_refine`."""
+    """Local base surface of ``h`` ``(H, W) float32`` (see the module docstring): a ``window``² median
+    (computed on 256 levels of the value range, which is fast at any window, over the image padded by
+    :func:`pad_odd`), refined by :func:`_refine`."""
     lo, hi = float(h.min()), float(h.max())
     if not hi - lo > 1e-20:
         return np.full_like(h, lo)
     k = max(3, int(window) | 1)
+    half = k // 2
+    hp = pad_odd(h, half)
+    pad = (hp.shape[0] - h.shape[0]) // 2
+    lo, hi = float(hp.min()), float(hp.max())
     quantum = (hi - lo) / 255.0
-    q = np.round((h - lo) / quantum).astype(np.uint8)
-    base = (lo + cv2.medianBlur(q, k).astype(np.float32) * quantum).astype(np.float32)
+    q = np.round((hp - lo) / quantum).astype(np.uint8)
+    med = cv2.medianBlur(q, k)[pad : pad + h.shape[0], pad : pad + h.shape[1]]
+    base = (lo + med.astype(np.float32) * quantum).astype(np.float32)
     return _refine(h, base, k, sigma, quantum)
-
-
-def morphological_base(h: np.ndarray, first: np.ndarray, grooves: np.ndarray, ridges: np.ndarray,
-                       window: int, sigma: float = 0.0) -> np.ndarray:
-    """Second estimate: a flat ``window``² closing for the grooves and opening for the ridges.
-
-    A closing reproduces a plane carrying grooves narrower than the window exactly (its dilation ignores
-    the grooves, its erosion undoes the dilation), and so does an opening for ridges; both reproduce any
-    monotone profile, so a tilt and the terrace between two base levels stay where they are (a median
-    rounds a terrace's edge). Each is taken of ``h`` with the other side's features (from the first
-    estimate ``first`` and its masks) replaced by ``first``; both are refined by :func:`_refine`."""
-    k = max(3, int(window) | 1)
-    se = cv2.getStructuringElement(cv2.MORPH_RECT, (k, k))
-    grow = np.ones((5, 5), np.uint8)
-    rz = cv2.dilate(ridges.astype(np.uint8), grow).astype(bool)
-    gz = cv2.dilate(grooves.astype(np.uint8), grow).astype(bool)
-    quantum = (float(h.max()) - float(h.min())) / 255.0
-    base_g = cv2.morphologyEx(np.where(rz, first, h).astype(np.float32), cv2.MORPH_CLOSE, se,
-                              borderType=cv2.BORDER_REPLICATE)
-    base_g = _refine(h, base_g, 2 * k + 1, sigma, quantum)
-    if not ridges.any():
-        return base_g
-    base_r = cv2.morphologyEx(np.where(gz, first, h).astype(np.float32), cv2.MORPH_OPEN, se,
-                              borderType=cv2.BORDER_REPLICATE)
-    base_r = _refine(h, base_r, 2 * k + 1, sigma, quantum)
-    near_r = cv2.dilate(ridges.astype(np.uint8), np.ones((k, k), np.uint8)).astype(bool)
-    return np.where(near_r & ~gz, base_r, base_g).astype(np.float32)
 
 
 def _refine(h: np.ndarray, base: np.ndarray, k: int, sigma: float, quantum: float) -> np.ndarray:
@@ -216,11 +210,12 @@ def _refine(h: np.ndarray, base: np.ndarray, k: int, sigma: float, quantum: floa
     for frac in (0.15, 0.15, 0.08, 0.03, 0.03):
         r = h - base
         hp = r - cv2.GaussianBlur(r, (0, 0), s_nc, borderType=cv2.BORDER_REFLECT)
-        amp = float(np.percentile(np.abs(hp), 99.9)) if hp.size >= 1000 else float(np.abs(hp).max())
+        amp = _percentile(np.abs(hp), 99.9) if hp.size >= 1000 else float(np.abs(hp).max())
         quiet = (np.abs(hp) <= max(4.0 * sigma, frac * amp, 1.5 * quantum)).astype(np.float32)
         quiet = cv2.erode(quiet, np.ones((3, 3), np.uint8))  # keep off the features' shoulders
-        num = cv2.GaussianBlur(r * quiet, (0, 0), s_nc, borderType=cv2.BORDER_REFLECT)
-        den = cv2.GaussianBlur(quiet, (0, 0), s_nc, borderType=cv2.BORDER_REFLECT)
+        # zero outside the image: a normalized convolution uses only the data there is
+        num = cv2.GaussianBlur(r * quiet, (0, 0), s_nc, borderType=cv2.BORDER_CONSTANT)
+        den = cv2.GaussianBlur(quiet, (0, 0), s_nc, borderType=cv2.BORDER_CONSTANT)
         base = base + np.where(den > 0.05, num / np.maximum(den, 1e-6), 0.0).astype(np.float32)
     return base
 
@@ -251,37 +246,33 @@ class Field:
         return self.height.shape  # type: ignore[return-value]
 
 
+def _percentile(a: np.ndarray, q: float) -> float:
+    """``np.percentile`` of at most ~1M evenly strided samples (a statistic, not an exact rank)."""
+    flat = a.ravel()
+    step = max(1, flat.size // 1_000_000)
+    return float(np.percentile(flat[::step], q))
+
+
 def amplitude(depth: np.ndarray) -> float:
     """A feature side's amplitude: the 99.9th percentile of ``depth`` (its maximum on small images)."""
     if depth.size >= 1000:
-        return max(0.0, float(np.percentile(depth, 99.9)))
+        return max(0.0, _percentile(depth, 99.9))
     return max(0.0, float(depth.max())) if depth.size else 0.0
 
 
 def feature_mask(depth: np.ndarray, sigma: float, min_area: int = 12,
                  floor: float = 0.0) -> tuple[np.ndarray, tuple[float, float]]:
     """Mask of what lies clearly on one side of the base: ``depth`` (>0 toward the features, texture
-    units). Hysteresis between ``low = max(3σ, 0.15 A)`` and ``high = max(6σ, 0.4 A)``, ``A`` the
+    units). Hysteresis between ``low = max(3σ, LOW_FRACTION A)`` and ``high = max(6σ, HIGH_FRACTION A)``, ``A`` the
     :func:`amplitude`; nothing when ``A < max(8σ, floor)`` (noise only, flat, or negligible)."""
     amp = amplitude(depth)
     if amp <= max(8 * sigma, floor, 1e-12):
         return np.zeros(depth.shape, bool), (0.0, 0.0)
-    low, high = max(3 * sigma, 0.15 * amp), max(6 * sigma, 0.4 * amp)
+    low, high = max(3 * sigma, LOW_FRACTION * amp), max(6 * sigma, HIGH_FRACTION * amp)
     mask = apply_hysteresis_threshold(depth, low, high)
     mask = remove_small_objects(mask, max_size=min_area)
     mask = remove_small_holes(mask, max_size=min_area)
     return mask, (low, high)
-
-
-def feature_half_width(mask: np.ndarray) -> float:
-    """The half-width (px) of the widest features of a mask: the 99th percentile of the distance
-    transform on its thinned centre (0 for an empty mask)."""
-    if not mask.any():
-        return 0.0
-    dt = cv2.distanceTransform(mask.astype(np.uint8), cv2.DIST_L2, 5)
-    local_max = (dt >= cv2.dilate(dt, np.ones((3, 3), np.uint8))) & mask
-    vals = dt[local_max]
-    return float(np.percentile(vals, 99)) if vals.size else 0.0
 
 
 def _masks(smooth: np.ndarray, base: np.ndarray, sig: float) -> tuple:
@@ -309,16 +300,4 @@ def measure(h: np.ndarray, base_window: int = 41, denoise_sigma: float = 0.8) ->
     sig = sig_raw / (2 * math.sqrt(math.pi) * denoise_sigma) if denoise_sigma >= 0.5 else sig_raw
     base = base_surface(smooth, base_window, sig)
     grooves, ridges, res_s, base, tg, tr = _masks(smooth, base, sig)
-    # second pass: a morphological base with a window just wider than the widest feature found
-    hw = feature_half_width(grooves | ridges)
-    if hw > 0:
-        k = int(min(base_window, max(7, 4 * hw + 3)))
-        g1, r1 = grooves, ridges
-        base = morphological_base(smooth, base, grooves, ridges, k, sig)
-        grooves, ridges, res_s, base, tg, tr = _masks(smooth, base, sig)
-        # the second pass refines the first's features, it does not add any (near the border the
-        # morphology sees a mirrored map, and it rounds nothing but can leave shoulders)
-        grow = np.ones((5, 5), np.uint8)
-        grooves &= cv2.dilate(g1.astype(np.uint8), grow).astype(bool)
-        ridges &= cv2.dilate(r1.astype(np.uint8), grow).astype(bool)
     return Field(h, smooth, base, h - base, res_s, grooves, ridges, sig, {"grooves": tg, "ridges": tr})

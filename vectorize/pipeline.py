@@ -299,10 +299,14 @@ def _extrapolate(p: np.ndarray, extra: float, hw: float) -> np.ndarray:
 #: a path of one side that runs within reach of a path of the other side for this fraction of its length
 #: is that path's shoulder (a lip, or the base estimate's error beside it), and is dropped.
 SHOULDER_FRACTION = 0.6
+#: a path of the weaker side whose height is below this fraction of the stronger side's typical one is
+#: dropped too: the rounded edges of a terrace between base levels, not a feature.
+WEAK_FRACTION = 0.35
 
 
 def _drop_shoulders(paths: list[FittedPath]) -> list[FittedPath]:
-    """Drop ridges that hug a groove (and grooves that hug a ridge), keeping the stronger side."""
+    """Drop ridges that hug a groove (and grooves that hug a ridge), keeping the stronger side, and
+    paths of the weaker side much fainter than the stronger side's."""
     from scipy.spatial import cKDTree
 
     sides = {sg: [fp for fp in paths if fp.sign == sg] for sg in (-1.0, 1.0)}
@@ -319,7 +323,7 @@ def _drop_shoulders(paths: list[FittedPath]) -> list[FittedPath]:
         q = fit.sample(fp.segs, 1.0)
         d, i = tree.query(q)
         near = d <= reach[i] + (fp.measured.right - fp.measured.left) * 0.5 + 2.0
-        if near.mean() < SHOULDER_FRACTION:
+        if near.mean() < SHOULDER_FRACTION and fp.measured.peak >= WEAK_FRACTION * amp[strong]:
             out.append(fp)
     order = {id(fp): k for k, fp in enumerate(paths)}
     return sorted(out, key=lambda fp: order[id(fp)])

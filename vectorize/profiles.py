@@ -28,9 +28,13 @@ from .centerline import sample as sample_field
 from .fit import Seg
 
 SIMPLIFY_FRACTION = 0.03
+#: a profile's end knots reached through a knot below this fraction of its peak are trimmed.
+TAIL_FRACTION = 0.08
+#: a measured cross-section ends where it falls below this fraction of its peak.
+EDGE_FRACTION = 0.05
 #: a profile with more knots is taken only when its RMS error is below the best fit's times (1 + this)
 MODEL_SLACK = 0.25
-CLUSTER_RMS = 0.08
+CLUSTER_RMS = 0.06
 #: a path is tapered when its centre depth falls by at least this fraction of its maximum along it...
 TAPER_DROP = 0.5
 #: ...and a line explains the depth along it this well (coefficient of determination).
@@ -178,7 +182,7 @@ def measure(segs: list[Seg], residual: np.ndarray, sign: float, half_width: floa
     peak = float(prof[i0])
     if not peak > 0:
         return None
-    eps = 0.03 * peak
+    eps = EDGE_FRACTION * peak
     lo = i0
     while lo > 0 and prof[lo - 1] > eps:
         lo -= 1
@@ -251,7 +255,8 @@ def fit_polyline(x: np.ndarray, y: np.ndarray, left: float, right: float, points
     hi_b = np.concatenate([[right], np.full(k + 1, np.log(2 * span)), np.full(k, 2 * ymax)])
     q0 = np.clip(q0, lo_b + 1e-12 * np.abs(lo_b), hi_b - 1e-12 * np.abs(hi_b))
     try:
-        sol = least_squares(resid, q0, bounds=(lo_b, hi_b), method="trf", max_nfev=200 * len(q0), x_scale="jac")
+        sol = least_squares(resid, q0, bounds=(lo_b, hi_b), method="trf", max_nfev=40 * len(q0), x_scale="jac",
+                            ftol=1e-6, xtol=1e-6)
         px, ph = unpack(sol.x)
     except ValueError:
         px, ph = unpack(q0)
@@ -261,7 +266,22 @@ def fit_polyline(x: np.ndarray, y: np.ndarray, left: float, right: float, points
     if len(pts) < 3 or not np.any(np.abs(pts[:, 1]) > 0):
         return np.array([[left, 0.0], [0.5 * (left + right), float(np.max(y))], [right, 0.0]])
     pts[0, 1] = pts[-1, 1] = 0.0
+    pts = trim_tails(pts, TAIL_FRACTION)
     return simplify(pts, SIMPLIFY_FRACTION * float(np.max(np.abs(pts[:, 1]))))
+
+
+def trim_tails(pts: np.ndarray, fraction: float) -> np.ndarray:
+    """Drop end knots reached through a knot lower than ``fraction`` of the peak: a near-flat tail is
+    the base estimate's error beside the feature, not its profile; the new end goes on the base."""
+    pts = pts.copy()
+    peak = float(np.max(np.abs(pts[:, 1])))
+    while len(pts) > 3 and abs(pts[1, 1]) < fraction * peak:
+        pts = pts[1:]
+        pts[0, 1] = 0.0
+    while len(pts) > 3 and abs(pts[-2, 1]) < fraction * peak:
+        pts = pts[:-1]
+        pts[-1, 1] = 0.0
+    return pts
 
 
 def simplify(pts: np.ndarray, tol: float) -> np.ndarray:
@@ -337,13 +357,15 @@ def cluster_profile(cl: Cluster, points: int, blur: float = 0.0) -> np.ndarray:
     positive: a polyline with ends at 0, of the fewest points (3 up to ``points``) whose fit is within
     ``MODEL_SLACK`` of the best (extra knots only where the shape needs them, not for noise in the tails)."""
     y = cl.shape
-    pos = y > 0.03
-    if not pos.any():
-        pos = y == y.max()
-    idx = np.nonzero(pos)[0]
-    lo, hi = idx[0], idx[-1]
-    left = _crossing(GRID, y, lo, -1, 0.03)
-    right = _crossing(GRID, y, hi, +1, 0.03)
+    i0 = int(np.argmax(y))
+    lo = i0
+    while lo > 0 and y[lo - 1] > EDGE_FRACTION:
+        lo -= 1
+    hi = i0
+    while hi < len(y) - 1 and y[hi + 1] > EDGE_FRACTION:
+        hi += 1
+    left = _crossing(GRID, y, lo, -1, EDGE_FRACTION)
+    right = _crossing(GRID, y, hi, +1, EDGE_FRACTION)
     fits = [fit_polyline(GRID, y, left, right, n, blur) for n in range(3, max(3, int(points)) + 1)]
     errs = [polyline_rms(f, GRID, y, blur) for f in fits]
     best = min(errs)

@@ -23,8 +23,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+import cv2
 import numpy as np
 from scipy import ndimage
+from scipy.spatial import cKDTree
 from skimage.morphology import skeletonize
 
 SPUR_FACTOR = 1.6
@@ -69,16 +71,44 @@ class Graph:
     edges: dict[int, Edge]
     half_width: np.ndarray
     _next: int = 0
+    #: node -> ids of its edges (kept by :meth:`add_edge`, :meth:`remove_edge`, :meth:`reattach`)
+    adj: dict[int, set[int]] = field(default_factory=dict)
 
     def new_id(self) -> int:
         self._next += 1
         return self._next
 
+    def add_edge(self, a: int, b: int, pixels: np.ndarray) -> int:
+        eid = self.new_id()
+        self.edges[eid] = Edge(eid, a, b, pixels)
+        self.adj.setdefault(a, set()).add(eid)
+        self.adj.setdefault(b, set()).add(eid)
+        return eid
+
+    def remove_edge(self, eid: int) -> None:
+        e = self.edges.pop(eid)
+        for n in (e.a, e.b):
+            self.adj.get(n, set()).discard(eid)
+
+    def reattach(self, eid: int, old: int, new: int) -> None:
+        """Move the edge's ends at node ``old`` to node ``new``."""
+        e = self.edges[eid]
+        if e.a == old:
+            e.a = new
+        if e.b == old:
+            e.b = new
+        self.adj.get(old, set()).discard(eid)
+        self.adj.setdefault(new, set()).add(eid)
+
+    def remove_node(self, n: int) -> None:
+        del self.nodes[n]
+        self.adj.pop(n, None)
+
     def incident(self, n: int) -> list[int]:
-        return [e.id for e in self.edges.values() if e.a == n or e.b == n]
+        return sorted(self.adj.get(n, ()))
 
     def degree(self, n: int) -> int:
-        return sum((e.a == n) + (e.b == n) for e in self.edges.values())
+        return sum((self.edges[e].a == n) + (self.edges[e].b == n) for e in self.adj.get(n, ()))
 
     def kind(self, n: int) -> str:
         d = self.degree(n)
@@ -97,7 +127,7 @@ class Graph:
 def skeleton_graph(mask: np.ndarray, min_length: float = 6.0) -> Graph:
     """Thin ``mask`` ``(H, W) bool`` and build the cleaned graph (see the module docstring)."""
     mask = np.asarray(mask, dtype=bool)
-    half = ndimage.distance_transform_edt(mask).astype(np.float32)
+    half = cv2.distanceTransform(mask.astype(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
     skel = skeletonize(mask)
     g = _trace(skel, half)
     clean(g, min_length)
@@ -155,13 +185,11 @@ def _trace(skel: np.ndarray, half: np.ndarray) -> Graph:
             g.nodes[nid] = Node(nid, [last])
             end_node = nid
             if not chain:
-                eid = g.new_id()
-                g.edges[eid] = Edge(eid, start_node, end_node, np.zeros((0, 2), int))
+                g.add_edge(start_node, end_node, np.zeros((0, 2), int))
                 return
-        eid = g.new_id()
-        g.edges[eid] = Edge(eid, start_node, end_node, np.asarray(chain, dtype=int).reshape(-1, 2))
+        g.add_edge(start_node, end_node, np.asarray(chain, dtype=int).reshape(-1, 2))
 
-    for k, nid in list(ids.items()):
+    for nid in list(ids.values()):
         for r, c in g.nodes[nid].pixels:
             for q in neighbours(r, c):
                 if not lab[q] and not visited[q]:
@@ -198,8 +226,8 @@ def clean(g: Graph, min_length: float) -> None:
                 junction = e.a if da >= 3 else e.b
                 if e.length() < SPUR_FACTOR * g.node_half_width(junction) + 2.0:
                     end = e.b if junction == e.a else e.a
-                    del g.edges[e.id]
-                    del g.nodes[end]
+                    g.remove_edge(e.id)
+                    g.remove_node(end)
                     deg[junction] -= 1
                     changed = True
         # junction clusters
@@ -222,15 +250,15 @@ def clean(g: Graph, min_length: float) -> None:
         deg = _degrees(g)
         for e in list(g.edges.values()):
             if deg.get(e.a, 0) == 1 and deg.get(e.b, 0) == 1 and e.length() < min_length:
-                del g.edges[e.id]
+                g.remove_edge(e.id)
                 changed = True
             elif e.a == e.b and deg.get(e.a, 0) == 2 and e.length() < min_length:
-                del g.edges[e.id]
+                g.remove_edge(e.id)
                 changed = True
         deg = _degrees(g)
         for nid in list(g.nodes):
             if deg.get(nid, 0) == 0:
-                del g.nodes[nid]
+                g.remove_node(nid)
 
 
 def _degrees(g: Graph) -> dict[int, int]:
@@ -244,13 +272,10 @@ def _degrees(g: Graph) -> dict[int, int]:
 def _contract(g: Graph, e: Edge) -> None:
     keep, gone = e.a, e.b
     g.nodes[keep].pixels += g.nodes[gone].pixels + [tuple(map(int, p)) for p in e.pixels]
-    del g.edges[e.id]
-    for f in g.edges.values():
-        if f.a == gone:
-            f.a = keep
-        if f.b == gone:
-            f.b = keep
-    del g.nodes[gone]
+    g.remove_edge(e.id)
+    for fid in list(g.adj.get(gone, ())):
+        g.reattach(fid, gone, keep)
+    g.remove_node(gone)
 
 
 def _dissolve(g: Graph, nid: int, inc: list[int]) -> None:
@@ -264,9 +289,10 @@ def _dissolve(g: Graph, nid: int, inc: list[int]) -> None:
         order = np.argsort(np.linalg.norm(npx - p1[-1], axis=1))
         npx = npx[order]
     chain = np.concatenate([p1, npx, p2]) if len(p1) or len(p2) else npx
-    del g.edges[e1.id], g.edges[e2.id], g.nodes[nid]
-    eid = g.new_id()
-    g.edges[eid] = Edge(eid, a, b, chain)
+    g.remove_edge(e1.id)
+    g.remove_edge(e2.id)
+    g.remove_node(nid)
+    g.add_edge(a, b, chain)
 
 
 def end_direction(g: Graph, nid: int, reach: float = 6.0) -> np.ndarray:
@@ -294,18 +320,20 @@ def bridge_gaps(g: Graph) -> int:
     dirs = {n: end_direction(g, n) for n in ends}
     cos_max = math.cos(math.radians(GAP_ANGLE_DEG))
     pairs = []
-    for i, a in enumerate(ends):
-        for b in ends[i + 1 :]:
-            if g.incident(a)[0] == g.incident(b)[0]:
-                continue
-            d = pos[b] - pos[a]
-            dist = float(np.linalg.norm(d))
-            lim = max(GAP_MIN_PX, GAP_FACTOR * max(g.node_half_width(a), g.node_half_width(b), 1.0))
-            if dist == 0 or dist > lim:
-                continue
-            u = d / dist
-            if dirs[a] @ u >= cos_max and dirs[b] @ (-u) >= cos_max:
-                pairs.append((dist, a, b))
+    hw_max = max(float(g.half_width.max()), 1.0)
+    tree = cKDTree(np.array([pos[n] for n in ends]))
+    for i, j in sorted(tree.query_pairs(max(GAP_MIN_PX, GAP_FACTOR * hw_max))):
+        a, b = ends[i], ends[j]
+        if g.incident(a)[0] == g.incident(b)[0]:
+            continue
+        d = pos[b] - pos[a]
+        dist = float(np.linalg.norm(d))
+        lim = max(GAP_MIN_PX, GAP_FACTOR * max(g.node_half_width(a), g.node_half_width(b), 1.0))
+        if dist == 0 or dist > lim:
+            continue
+        u = d / dist
+        if dirs[a] @ u >= cos_max and dirs[b] @ (-u) >= cos_max:
+            pairs.append((dist, a, b))
     used: set[int] = set()
     joined = 0
     for _, a, b in sorted(pairs):
@@ -316,7 +344,6 @@ def bridge_gaps(g: Graph) -> int:
         pb = np.asarray(g.nodes[b].pixels, float).mean(axis=0)
         n = int(max(abs(pb - pa))) + 1
         line = np.round(pa + np.linspace(0, 1, n + 1)[1:-1, None] * (pb - pa)).astype(int)
-        eid = g.new_id()
-        g.edges[eid] = Edge(eid, a, b, line.reshape(-1, 2))
+        g.add_edge(a, b, line.reshape(-1, 2))
         joined += 1
     return joined

@@ -199,22 +199,33 @@ def _path_surface(doc: dict[str, Any], path: dict[str, Any], w: int, h: int, xy:
 
 def rasterize(doc: dict[str, Any], width: int, height: int, supersample: int = 4) -> np.ndarray:
     """Surface height ``(height, width) float64`` (texture units) of a scene, averaged over
-    ``supersample``² samples per pixel. Pixel ``(col, row)`` covers ``[col, col+1] x [row, row+1]`` px."""
+    ``supersample``² samples per pixel. Pixel ``(col, row)`` covers ``[col, col+1] x [row, row+1]`` px.
+    Each path is evaluated only over the pixels within its reach."""
     ss = max(1, int(supersample))
     off = (np.arange(ss) + 0.5) / ss
-    ys, xs = np.meshgrid(np.arange(height), np.arange(width), indexing="ij")
-    acc = np.zeros((height, width))
-    for oy in off:
-        for ox in off:
-            xy = np.stack([xs.ravel() + ox, ys.ravel() + oy], axis=1)
-            grooves = np.zeros(len(xy))
-            adds = np.zeros(len(xy))
-            for p in doc["paths"]:
-                v = _path_surface(doc, p, width, height, xy)
-                grooves = np.minimum(grooves, v)
-                adds = np.maximum(adds, v)
-            acc += np.where(grooves < 0, grooves, adds).reshape(height, width)
-    return acc / (ss * ss)
+    grooves = np.zeros((ss * ss, height, width), np.float32)
+    adds = np.zeros((ss * ss, height, width), np.float32)
+    for p in doc["paths"]:
+        pts, s, length = sample_path_px(p, width, height, 1.0)
+        px, _ = _profile_arrays(doc, p, width)
+        reach = float(np.max(np.abs(px))) * float(max(1.0, _sigma(p, s, length, width).max())) + 2.0
+        x0, y0 = (int(max(0, np.floor(v))) for v in pts.min(0) - reach)
+        x1 = int(min(width, np.ceil(pts[:, 0].max() + reach)))
+        y1 = int(min(height, np.ceil(pts[:, 1].max() + reach)))
+        if x1 <= x0 or y1 <= y0:
+            continue
+        ys, xs = np.meshgrid(np.arange(y0, y1), np.arange(x0, x1), indexing="ij")
+        k = 0
+        for oy in off:
+            for ox in off:
+                xy = np.stack([xs.ravel() + ox, ys.ravel() + oy], axis=1)
+                v = _path_surface(doc, p, width, height, xy).reshape(y1 - y0, x1 - x0)
+                g = grooves[k, y0:y1, x0:x1]
+                np.minimum(g, v, out=g)
+                a = adds[k, y0:y1, x0:x1]
+                np.maximum(a, v, out=a)
+                k += 1
+    return np.where(grooves < 0, grooves, adds).mean(axis=0).astype(np.float64)
 
 
 def height_map(doc: dict[str, Any], width: int, height: int, supersample: int = 4,
@@ -382,7 +393,7 @@ def with_base(case: Case, kind: str = "tilt", amount: float = 1.0, ramp: float =
         t = np.clip((xx + 0.35 * yy - 0.62 * case.width) / ramp + 0.5, 0.0, 1.0)
         base = (t - 0.5) * 2.0 * d * amount
     else:
-        base = (np.sin(2 * np.pi * xx / case.width * 1.1) * np.cos(2 * np.pi * yy / case.height * 0.8)) * 1.5 * d * amount
+        base = (np.sin(2 * np.pi * xx / case.width * 1.1) * np.cos(2 * np.pi * yy / case.height * 0.8)) * d * amount
     return Case(case.name + "-" + kind, case.width, case.height, case.doc, case.junctions, case.ends, case.curved,
                 base=base)
 

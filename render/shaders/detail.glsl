@@ -107,6 +107,9 @@ Trace trace_detail(vec2 uv0, float h0, vec3 dir, float kappa_dir) {
            : (step.y < 0 ? (float(cell.y) / n.y - uv0.y) * inv.y : BIG);
     tmax = max(tmax, vec2(0.0));
     float t_in = 0.0;
+    // the facet of the subtraction the ray was last inside (the exit facet when a later piece or cell,
+    // with its own straight approximation, finds the ray already out of it: a base "entry" below h = 0)
+    vec4 last_sub = vec4(0.0, 0.0, 1.0, -1.0);
     for (int it = 0; it < CONFIG_MAX_STEPS; ++it) {
         bool inside = all(greaterThanEqual(cell, ivec2(0))) && all(lessThan(cell, u_grid_size));
         float t_out = inside ? min(tmax.x, tmax.y) : BIG;
@@ -130,6 +133,13 @@ Trace trace_detail(vec2 uv0, float h0, vec3 dir, float kappa_dir) {
         r.hB = dir.z;
         h_out = t_out < BIG ? ray_height(h0, dir, 0.0, t_out) : -BIG;
 #endif
+        if (h_in < u_h_min - 2e-4 && r.hB <= 0.0) {
+            // below everything without a hit (only by rounding at the previous cell's exit): the base
+            tr.found = true;
+            tr.t = t_in;
+            tr.pos = vec3(uv0 + t_in * dir.xy, h_in);
+            return tr;
+        }
         vec4 c = inside ? grid_cell(cell) : vec4(0.0);
         if (min(h_in, h_out) < c.b || (c.g < 0.5 && h_out < 0.0)) {
             float t_hit = BIG;
@@ -141,20 +151,26 @@ Trace trace_detail(vec2 uv0, float h0, vec3 dir, float kappa_dir) {
             } else {
                 // curved / perturbed elements: the local straight approximation of section 5.2 is taken
                 // per piece of the cell's ray (at most a quarter cell long), then refined at the hit
-                int pieces = 1;
+                // only the part of the cell's ray between the cell's maximum height and the deepest
+                // point can meet anything (below h_min the base is solid and nothing subtracts)
+                vec2 band = height_band(r, u_h_min - 1e-4, c.b + 1e-6);
+                float ba = max(t_in, band.x);
+                float bb = min(t_out, band.y);
+                int pieces = ba < bb ? 1 : 0;
 #if HAS_QUADRATIC || HAS_PERTURBATION
-                if (cell_needs_refine(c)) {
-                    float len = (t_out - t_in) * length(dir.xy) * max(n.x, n.y);
+                if (pieces > 0 && cell_needs_refine(c)) {
+                    float len = (bb - ba) * length(dir.xy) * max(n.x, n.y);
                     pieces = clamp(int(ceil(len * float(PIECES_PER_CELL))), 1, 2 * PIECES_PER_CELL);
                 }
 #endif
                 for (int pc = 0; pc < pieces && t_hit >= BIG; ++pc) {
-                    float pa = mix(t_in, t_out, float(pc) / float(pieces));
-                    float pb = pc + 1 == pieces ? t_out : mix(t_in, t_out, float(pc + 1) / float(pieces));
+                    float pa = mix(ba, bb, float(pc) / float(pieces));
+                    float pb = pc + 1 == pieces ? bb : mix(ba, bb, float(pc + 1) / float(pieces));
                     float t0 = abs(r.hB) > 1e-20 ? -r.hA / r.hB : pa;
                     float t_ref = clamp(t0, pa, pb);
                     bool refine;
                     t_hit = eval_cell(c, r, pa, pb, r.o + t_ref * r.d, info, refine);
+                    if (t_hit >= BIG) last_sub = last_subtraction(last_sub);
 #if HAS_QUADRATIC || HAS_PERTURBATION
                     // frames of curved / perturbed elements again, at the hit, until it settles
                     // (damped: the next frames are taken halfway to the new hit, so a hit that flips
@@ -180,6 +196,7 @@ Trace trace_detail(vec2 uv0, float h0, vec3 dir, float kappa_dir) {
                 }
             }
             if (t_hit < BIG) {
+                if (info.w < 0.0 && r.hA + r.hB * t_hit < -1e-6 && last_sub.w >= 0.0) info = last_sub;
                 tr.found = true;
                 tr.t = t_hit;
                 tr.pos = vec3(uv0 + t_hit * dir.xy, r.hA + r.hB * t_hit);

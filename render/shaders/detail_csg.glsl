@@ -302,3 +302,12 @@ float first_entry(float cell_start, out vec4 info) {
     }
     return best < BIG ? max(best, cell_start) : best;
 }
+
+// The info of the accumulated subtraction reaching farthest along the ray (or `keep` if none).
+vec4 last_subtraction(vec4 keep) {
+    float far = -BIG;
+    for (int k = 0; k < gS_n; ++k) {
+        if (gS[k].y > far) { far = gS[k].y; keep = gS_info[k]; }
+    }
+    return keep;
+}

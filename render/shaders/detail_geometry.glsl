@@ -128,3 +128,11 @@ vec2 height_range(Ray r, bool above) {
     bool rising = r.hB > 0.0;
     return (above == rising) ? vec2(t0, BIG) : vec2(-BIG, t0);
 }
+
+// The ray parameters where lo <= h(t) <= hi.
+vec2 height_band(Ray r, float lo, float hi) {
+    if (abs(r.hB) < 1e-20) return (r.hA >= lo && r.hA <= hi) ? vec2(-BIG, BIG) : vec2(BIG, -BIG);
+    float ta = (lo - r.hA) / r.hB;
+    float tb = (hi - r.hA) / r.hB;
+    return vec2(min(ta, tb), max(ta, tb));
+}

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import pytest
+
 from path_detail.render.context import get_context
 
 

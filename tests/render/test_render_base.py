@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+
 from path_detail.render.camera import direction, orbit_camera, parse_view
 from path_detail.render.mesh import load_mesh
 from path_detail.render.renderer import Renderer, RenderOptions

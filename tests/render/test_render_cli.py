@@ -5,9 +5,10 @@ from pathlib import Path
 
 import numpy as np
 import typer
+from typer.testing import CliRunner
+
 from path_detail.cli import render_cmd
 from path_detail.render.image import read_image
-from typer.testing import CliRunner
 
 SAMPLES = Path(__file__).resolve().parents[2] / "samples"
 
@@ -77,3 +78,37 @@ def test_bad_input_exits_2_with_one_line(tmp_path):
         assert "Traceback" not in res.output
         assert "error" in res.output
     assert not (tmp_path / "x.png").exists()
+
+
+def test_sidecar_detail_for_every_sample(tmp_path, monkeypatch):
+    monkeypatch.setenv("PATH_DETAIL_CACHE", str(tmp_path / "cache"))
+    for model in ("plane", "cylinder", "sphere"):
+        rep = tmp_path / f"{model}.json"
+        res = _run(SAMPLES / f"{model}.obj", "-o", tmp_path / f"{model}.png", "--size", "24x24",
+                   "--frames", "1", "--warmup", "0", "--report", rep)
+        assert res.exit_code == 0, res.output
+        report = json.loads(rep.read_text())
+        assert report["defines"]["HAS_DETAIL"] == 1
+        assert report["encoded_from"].endswith(f"{model}.paths.json")
+    assert list((tmp_path / "cache").glob("*.exr"))  # encoded once, cached
+
+
+def test_detail_from_an_encoded_exr_and_a_paths_json(tmp_path, monkeypatch):
+    from path_detail.encode.encoder import encode_file
+    from path_detail.encode.exr import write_encoded
+
+    monkeypatch.setenv("PATH_DETAIL_CACHE", str(tmp_path / "cache"))
+    exr = tmp_path / "crossing.exr"
+    write_encoded(exr, encode_file(SAMPLES / "crossing.paths.json").encoded)
+    outs = []
+    for detail in (exr, SAMPLES / "crossing.paths.json"):
+        out = tmp_path / f"{detail.suffix.strip('.')}.exr"
+        res = _run(SAMPLES / "plane.obj", "--detail", detail, "-o", out, "--size", "32x32", "--frames", "1",
+                   "--aov", "feature")
+        assert res.exit_code == 0, res.output
+        outs.append(read_image(out)[0])
+    np.testing.assert_array_equal(outs[0], outs[1])  # the same textures either way
+    bad = tmp_path / "bad.exr"
+    bad.write_bytes(b"not an exr")
+    res = _run(SAMPLES / "plane.obj", "--detail", bad, "-o", tmp_path / "x.png")
+    assert res.exit_code == 2 and "Traceback" not in res.output

@@ -1,6 +1,7 @@
 from __future__ import annotations
 
 import pytest
+
 from path_detail.render.context import ContextError, create_context, gl_renderer
 
 

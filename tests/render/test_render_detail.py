@@ -8,7 +8,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from helpers import line_path, scene_doc
 from render_reference import reference, shadowed
 
 from path_detail.encode.encoder import encode_scene
@@ -19,11 +18,13 @@ from path_detail.render.detail import _as_detail
 from path_detail.render.mesh import load_mesh
 from path_detail.render.renderer import Renderer, RenderOptions
 
+from helpers import line_path, scene_doc
+
 SAMPLES = Path(__file__).resolve().parents[2] / "samples"
 W, D = 0.02, 0.015
 H_TOL = 1e-4  # texture units: hit heights agree this closely...
 H_AGREE = 0.995  # ...on at least this fraction of the pixels
-ID_AGREE = 0.99  # feature ids (edges of facets may pick a neighbour)
+ID_AGREE = 0.995  # feature ids, as the issue asks (edges of facets may pick a neighbour)
 # Known limit, kept visible: a perturbed *curved* element seen at grazing angles. The shader takes each
 # element as locally straight with a constant profile scale (section 5.2) per quarter cell and refines at
 # the hit; the reference evaluates the exact frame and sigma(s) at every point. Here ~99.2% agree.
@@ -120,7 +121,8 @@ def test_shader_matches_reference(ctx, plane, name, view):
     covered, h_ok, id_ok, dh = _compare(frame, ref)
     assert covered.sum() > 0.5 * covered.size
     assert (ref.h[covered] < -1e-6).any() or (ref.h[covered] > 1e-6).any(), "the view misses the feature"
-    assert h_ok >= RELAXED.get((name, view), H_AGREE), f"{name}/{view}: heights agree on {h_ok:.4f}, worst {dh[covered].max():.2e}"
+    worst = dh[covered].max()
+    assert h_ok >= RELAXED.get((name, view), H_AGREE), f"{name}/{view}: heights agree on {h_ok:.4f}, worst {worst:.2e}"
     assert id_ok >= ID_AGREE, f"{name}/{view}: feature ids agree on {id_ok:.4f}"
 
 

@@ -5,6 +5,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import trimesh
+
 from path_detail.render.mesh import InputError, from_trimesh, load_mesh
 
 SAMPLES = Path(__file__).resolve().parents[2] / "samples"

@@ -3,6 +3,7 @@ from __future__ import annotations
 import re
 
 import pytest
+
 from path_detail.render.program import SHADER_DIR, ShaderError, assemble, build_program
 
 VERT = """#version 430 core

@@ -15,13 +15,13 @@ SUPERSAMPLE = 3
 IMAGE_SCALE = 0.1
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def clean(name: str) -> tuple[synth.Case, np.ndarray]:
     case = synth.CASES[name]()
     return case, case.heights(SUPERSAMPLE)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def noisy(name: str, base: str, seed: int = 7) -> tuple[synth.Case, np.ndarray]:
     """The case on a ``tilt``/``uneven``/``levels`` base, Gaussian noise of 5 % of its depth, stored as an
     8-bit image and read back as heights."""

@@ -1,0 +1,124 @@
+"""``path-detail bench [SCENES…] [--quick] [-o DIR]``: accuracy against time and memory, against relief mapping.
+
+Examples::
+
+    path-detail bench --quick -o bench-quick/                  # one scene, small, under 2 minutes
+    path-detail bench samples/bricks.paths.json samples/crossing.paths.json --size 256 -o bench/results/
+    path-detail bench samples/sphere.obj --report r.json       # a model with its sidecar paths
+
+Writes ``DIR/bench.md``, ``DIR/bench.json`` and the plots (``accuracy-*.png``, ``memory.png``,
+``grid-sweep.png``) and one labelled comparison image per scene. See ``render/bench_suite.py``.
+"""
+
+from __future__ import annotations
+
+import shutil
+import tempfile
+import time
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+from rich.table import Table
+
+from .common import UsageError, console, handles_errors, out, write_report
+
+QUICK_SCENE = "bricks.paths.json"
+
+
+def _vectorize_timer():
+    """A timer of ``path_detail.vectorize.pipeline.vectorize_heights``, or ``(None, why)``."""
+    try:
+        from path_detail.vectorize.pipeline import vectorize_heights
+    except Exception as exc:  # being written by someone else: report, never fail the bench
+        return None, f"path_detail.vectorize.pipeline not importable ({' '.join(str(exc).split())[:120]})"
+
+    def timer(height) -> dict:
+        t0 = time.perf_counter()
+        res = vectorize_heights(height)
+        seconds = time.perf_counter() - t0
+        return {"seconds": round(seconds, 3), "paths": len(res.doc.get("paths", []))}
+
+    return timer, ""
+
+
+@handles_errors
+def bench(
+    scenes: Annotated[list[Path] | None, typer.Argument(help=".paths.json / .svg (on samples/plane.obj) or a mesh "
+                                                        "with a sidecar; default: the bundled scenes.")] = None,
+    quick: Annotated[bool, typer.Option("--quick", help="Small sizes, two views, R ≤ 512, 16-spp reference, "
+                                        "one scene unless given: under 2 minutes on 2 cores.")] = False,
+    tiny: Annotated[bool, typer.Option("--tiny", hidden=True, help="Seconds-long run for tests.")] = False,
+    output: Annotated[Path, typer.Option("-o", "--output", help="Folder for bench.md, bench.json, plots.")] = Path(
+        "bench-out"),
+    size: Annotated[int | None, typer.Option("--size", min=16, max=4096, help="Image side in pixels.")] = None,
+    resolutions: Annotated[str | None, typer.Option("--resolutions", help="Relief map sizes, e.g. 256,512,1024.")] = None,
+    reference_samples: Annotated[int | None, typer.Option("--reference-samples", min=1, max=1024,
+                                                          help="Samples per pixel of the reference.")] = None,
+    frames: Annotated[int | None, typer.Option("--frames", min=1, help="Timed frames (median).")] = None,
+    geometry: Annotated[int | None, typer.Option("--geometry", min=0, help="Density of the geometry baseline "
+                                                 "(0: skip).")] = None,
+    report: Annotated[Path | None, typer.Option("--report", help="Also write the results JSON here.")] = None,
+) -> None:
+    """Benchmark the path shader against relief mapping (and geometry): time, error, memory."""
+    from path_detail.render import bench_suite as bs
+
+    cfg = bs.BenchConfig.tiny() if tiny else bs.BenchConfig.quick() if quick else bs.BenchConfig()
+    if size is not None:
+        cfg.size = size
+    if resolutions:
+        try:
+            cfg.resolutions = tuple(int(r) for r in resolutions.split(",") if r.strip())
+        except ValueError:
+            raise UsageError(f"--resolutions {resolutions!r}: expected numbers like 256,512,1024") from None
+        if not cfg.resolutions or not all(8 <= r <= 8192 for r in cfg.resolutions):
+            raise UsageError(f"--resolutions {resolutions!r}: each between 8 and 8192")
+    if reference_samples is not None:
+        cfg.reference_samples = reference_samples
+    if frames is not None:
+        cfg.frames = frames
+    if geometry is not None:
+        cfg.geometry = geometry or None
+    paths = list(scenes or [])
+    if not paths and (quick or tiny):
+        paths = [bs.SAMPLES / QUICK_SCENE]
+    timer, why = _vectorize_timer()
+    if tiny:
+        timer, why = None, "skipped in --tiny"
+
+    t0 = time.perf_counter()
+    tmp = Path(tempfile.mkdtemp(prefix=".bench-", dir=output.parent if output.parent.exists() else None))
+    try:
+        with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+                      console=console, transient=True) as bar:
+            task = bar.add_task("bench", total=None)
+
+            def progress(text: str, total: int) -> None:
+                bar.update(task, description=text, total=total, advance=1)
+
+            results = bs.run_bench(paths, cfg, tmp, progress=progress, vectorize_timer=timer, vectorize_note=why)
+        output.mkdir(parents=True, exist_ok=True)
+        for f in tmp.iterdir():
+            shutil.move(str(f), output / f.name)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+
+    table = Table(title=f"bench ({cfg.preset}) → {output}/bench.md", show_header=True, header_style="bold")
+    for col in ("scene", "view", "target", "result", "numbers"):
+        table.add_column(col)
+    for t in results["targets"]:
+        met = "not measured" if t["met"] is None else ("met" if t["met"] else "MISSED")
+        table.add_row(t["scene"], t["view"], t["target"], met, t["detail"])
+    out.print(table)
+    for note in results["notes"]:
+        console.print(f"[yellow]note:[/] {note}", soft_wrap=True)
+    for skip in results["skipped"]:
+        console.print(f"[yellow]skipped:[/] {skip}", soft_wrap=True)
+    out.print(f"{len(results['scenes'])} scene(s), {len(results['accuracy'])} measurements in "
+              f"{time.perf_counter() - t0:.0f} s on {results['gl_renderer']}")
+    write_report(report, results)
+
+
+def register(app: typer.Typer) -> None:
+    app.command("bench")(bench)

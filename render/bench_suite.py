@@ -1,0 +1,391 @@
+"""``path-detail bench``: what accuracy costs in time and memory, against relief mapping (paper §6).
+
+Intended CLI (``cli/bench_cmd.py``)::
+
+    path-detail bench                                  # the bundled scenes on samples/plane.obj
+    path-detail bench samples/bricks.paths.json --quick -o bench-out/
+    path-detail bench samples/sphere.obj --size 384    # a model: its sidecar detail on its own mesh
+
+From Python: ``run_bench(scenes, config, out_dir)`` → the results dict (also ``bench.json``), with
+``bench.md`` and the plots written into ``out_dir``.
+
+What it measures, per scene and view (close, middle, far, grazing):
+
+- FLIP error (and PSNR) against the path shader at ``reference_samples`` samples per pixel, and median
+  ms/frame (``ctx.finish()`` around each draw, after a warm-up), for point sampling, ``--aa`` (when the
+  path renderer has it), plain supersampling (2, 4, 16 spp), relief mapping at each R with and without
+  4× FSAA, and optionally the geometry baseline; the Pareto front of (ms, FLIP) is marked;
+- texture bytes of each method (the paper's Table 1 beside relief mapping's maps);
+- the grid-resolution sweep of Figure 14: memory and ms/frame against grid resolution at three view
+  elevations;
+- the specialized shader variant against the generic (all-on) one;
+- encode time of each scene, and the vectorize time of its rasterized height map (a callback from the
+  CLI, since ``render`` does not import ``vectorize``).
+
+Every ratio is between methods measured in the same run on the same context.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import platform
+import statistics
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .camera import orbit_camera
+from .compare import MethodSet, MethodSpec, flip_error, psnr
+from .context import get_context, gl_renderer
+from .detail import _as_detail, find_sidecar
+from .mesh import MeshData, load_mesh
+from .relief import mip_chain_texels
+from .renderer import Renderer, RenderOptions
+
+SAMPLES = Path(__file__).resolve().parents[1] / "samples"
+DEFAULT_SCENES = ("bricks.paths.json", "crossing.paths.json", "curve.paths.json", "letters.paths.json")
+LIGHT = (60.0, 50.0)
+
+#: the paper's Table 1 (GeForce 8800): figure, fps, memory in KB, grid / data texture resolution
+PAPER_TABLE1 = [
+    ("1 left", 57.7, 535, "250x250 / 137x137"), ("1 middle", 59.5, 535, "250x250 / 137x137"),
+    ("1 right", 78.1, 535, "250x250 / 137x137"), ("8 top left", 245.0, 30.6, "50x50 / 42x42"),
+    ("8 top middle", 56.6, 12, "25x25 / 24x24"), ("8 top right", 156.4, 1, "2x2 / 8x8"),
+    ("8 bottom left", 193.2, 64, "100x100 / 39x39"), ("8 bottom middle", 36.8, 50, "75x75 / 42x42"),
+    ("8 bottom right", 84.4, 198, "100x100 / 101x101"),
+]
+
+
+class InputError(ValueError):
+    """A scene the bench cannot use (one line)."""
+
+
+@dataclass
+class BenchConfig:
+    """What to run. Views are ``name → (azimuth, elevation, distance in bounding radii)``."""
+
+    preset: str = "full"
+    size: int = 512
+    views: dict[str, tuple[float, float, float]] = field(default_factory=lambda: {
+        "close": (20.0, 55.0, 0.55), "middle": (30.0, 40.0, 1.5), "far": (30.0, 35.0, 5.0),
+        "grazing": (30.0, 8.0, 1.5)})
+    resolutions: tuple[int, ...] = (256, 512, 1024, 2048)
+    samples: tuple[int, ...] = (2, 4, 16)
+    reference_samples: int = 64
+    frames: int = 5
+    warmup: int = 1
+    map_supersample: int | None = None  # None: 4 up to 1024², 2 above
+    grid_sweep: tuple[int, ...] = (4, 8, 16, 32, 64, 128, 256)
+    grid_elevations: tuple[float, ...] = (80.0, 45.0, 15.0)
+    geometry: int | None = 512  # density of the geometry baseline (None: skip)
+    variants: bool = True
+
+    @classmethod
+    def quick(cls) -> BenchConfig:
+        """Under 2 minutes on a 2-core llvmpipe machine (one scene)."""
+        return cls(preset="quick", size=128, views={"close": (20.0, 55.0, 0.55), "grazing": (30.0, 8.0, 1.5)},
+                   resolutions=(256, 512), samples=(4,), reference_samples=16, frames=3, warmup=1,
+                   map_supersample=2, grid_sweep=(8, 32, 128), grid_elevations=(80.0, 45.0, 15.0),
+                   geometry=None)
+
+    @classmethod
+    def tiny(cls) -> BenchConfig:
+        """For tests: a few seconds."""
+        return cls(preset="tiny", size=48, views={"middle": (30.0, 40.0, 1.5)}, resolutions=(64,), samples=(4,),
+                   reference_samples=4, frames=1, warmup=0, map_supersample=1, grid_sweep=(8, 32),
+                   grid_elevations=(80.0, 15.0), geometry=None)
+
+
+@dataclass
+class Scene:
+    """One bench scene: its name, mesh, parsed paths scene and encoding."""
+
+    name: str
+    source: str
+    mesh: MeshData
+    scene: object
+    encoded: object
+    encode_seconds: float
+
+
+def load_bench_scene(path: str | Path, plane: Path | None = None) -> Scene:
+    """A ``.paths.json`` / ``.svg`` (drawn on ``samples/plane.obj``) or a mesh with a sidecar detail file."""
+    from path_detail.encode.encoder import encode_scene, load_any
+
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(f"{path}: no such scene file")
+    name = path.name.lower()
+    if name.endswith((".paths.json", ".json", ".svg")):
+        mesh = load_mesh(plane or SAMPLES / "plane.obj")
+        detail_path = path
+    else:
+        mesh = load_mesh(path)
+        side = find_sidecar(path)
+        if side is None or side.suffix.lower() == ".exr":
+            raise InputError(f"{path}: the bench needs a .paths.json or .svg sidecar (relief maps are "
+                             "rasterized from the paths)")
+        detail_path = side
+    scene = load_any(detail_path).scene
+    times, res = [], None
+    for _ in range(3):
+        t0 = time.perf_counter()
+        res = encode_scene(scene, source=str(detail_path))
+        times.append(time.perf_counter() - t0)
+    stem = detail_path.name.split(".")[0]
+    label = stem if detail_path == path else f"{path.stem}+{stem}"
+    return Scene(label, str(path), mesh, scene, res, statistics.median(times))
+
+
+def pareto(points: list[tuple[float, float]]) -> list[int]:
+    """Indices of the points not dominated in (time, error), both lower is better, sorted by time."""
+    order = sorted(range(len(points)), key=lambda i: (points[i][0], points[i][1]))
+    front, best = [], math.inf
+    for i in order:
+        if points[i][1] < best:
+            front.append(i)
+            best = points[i][1]
+    return front
+
+
+def _specs(cfg: BenchConfig, aa: bool) -> list[MethodSpec]:
+    specs = [MethodSpec("path")]
+    if aa:
+        specs.append(MethodSpec("path", aa=True))
+    specs += [MethodSpec("path", samples=n) for n in cfg.samples if n > 1]
+    for r in cfg.resolutions:
+        specs += [MethodSpec("relief", resolution=r), MethodSpec("relief", resolution=r, fsaa=True)]
+    if cfg.geometry:
+        specs.append(MethodSpec("geometry", resolution=cfg.geometry))
+    return specs
+
+
+def run_bench(scenes: list[str | Path], cfg: BenchConfig, out_dir: str | Path,
+              progress: Callable[[str, int], None] | None = None,
+              vectorize_timer: Callable[[np.ndarray], dict] | None = None,
+              vectorize_note: str = "") -> dict:
+    """Run the bench on ``scenes`` and write ``bench.json``, ``bench.md`` and the plots into ``out_dir``.
+
+    ``progress(description, total_steps)`` is called before each step; ``vectorize_timer(height)`` times
+    the vectorizer on a height map ``(H, W) float32`` (texture units, row 0 at v = 1) and returns its stats.
+    """
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    ctx = get_context()
+    t_start = time.perf_counter()
+    paths = [Path(s) for s in scenes] or [SAMPLES / s for s in DEFAULT_SCENES]
+    size = (cfg.size, cfg.size)
+    results: dict = {
+        "config": {**asdict(cfg), "views": {k: list(v) for k, v in cfg.views.items()}},
+        "gl_renderer": gl_renderer(ctx), "gl_version": ctx.version_code, "machine": platform.machine(),
+        "cpus": _cpus(), "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
+        "scenes": [], "accuracy": [], "memory": [], "grid_sweep": [], "variants": [], "skipped": [],
+        "notes": [],
+    }
+    loaded = [load_bench_scene(p) for p in paths]
+    probe = MethodSet(loaded[0].mesh, loaded[0].scene, None, (4, 4))
+    aa = probe.aa_available
+    if not aa:
+        results["notes"].append("path --aa: not measured: the path renderer does not implement antialiasing "
+                                "yet (VARIANT_AA is declared in config.glsl but no shader uses it)")
+    specs = _specs(cfg, aa)
+    steps_total = len(loaded) * (len(cfg.views) + 2 + bool(cfg.variants)) + 1
+    step = 0
+
+    def tick(text: str) -> None:
+        nonlocal step
+        step += 1
+        if progress is not None:
+            progress(text, steps_total)
+
+    for sc in loaded:
+        detail = _as_detail(sc.encoded.encoded, sc.name)
+        rep = sc.encoded.report()
+        entry = {"name": sc.name, "source": sc.source, "mesh": Path(sc.mesh.source).name,
+                 "triangles": int(len(sc.mesh.faces)), "encode_seconds": sc.encode_seconds,
+                 "grid": rep["grid"], "data": rep["data"], "path_bytes": int(rep["bytes"]),
+                 "elements": rep["elements"], "map_seconds": {}}
+        methods = MethodSet(sc.mesh, sc.scene, detail, size)
+        if cfg.map_supersample is not None:
+            from .relief import relief_maps
+
+            for r in cfg.resolutions:
+                methods._maps[r] = relief_maps(sc.scene, r, cfg.map_supersample)
+        for r in cfg.resolutions:
+            tick(f"{sc.name}: relief maps {r}²")
+            m = methods.maps(r)
+            entry["map_seconds"][str(r)] = round(m.seconds, 3)
+            entry.setdefault("map_supersample", {})[str(r)] = m.supersample
+        for view_name, view in cfg.views.items():
+            tick(f"{sc.name}: {view_name} view")
+            cam = orbit_camera(sc.mesh.centre, sc.mesh.radius, view, 35.0, size)
+            ref = methods.reference(cam, LIGHT, cfg.reference_samples)
+            done = []
+            for spec in specs:
+                try:
+                    res = methods.run(spec, cam, LIGHT, frames=cfg.frames, warmup=cfg.warmup)
+                except Exception as exc:  # the geometry baseline may be unavailable: say so and go on
+                    line = f"{spec.name}: {' '.join(str(exc).split())}"
+                    if line not in results["skipped"]:
+                        results["skipped"].append(line)
+                    continue
+                res.flip, res.flip_map = flip_error(ref.color, res.color)
+                done.append(res)
+                results["accuracy"].append({
+                    "scene": sc.name, "view": view_name, "method": spec.name, "kind": spec.kind,
+                    "samples": spec.samples, "aa": spec.aa, "resolution": spec.resolution, "fsaa": spec.fsaa,
+                    "ms": res.ms, "flip": res.flip, "psnr": psnr(ref.color, res.color), "bytes": res.texture_bytes,
+                })
+                if spec.kind == "geometry":
+                    entry["geometry_triangles"] = res.extra.get("triangles")
+            if view_name in ("middle", "close") and not entry.get("image"):
+                entry["image"] = _save_view(out, f"{sc.name}-{view_name}.png", ref, done, cam, cfg)
+        # memory: the path textures against relief maps at every R of the issue (analytic for R not run)
+        results["memory"].append({"scene": sc.name, "method": "path (grid + data)", "bytes": entry["path_bytes"]})
+        for r in sorted({*cfg.resolutions, 256, 512, 1024, 2048}):
+            results["memory"].append({"scene": sc.name, "method": f"relief {r}²",
+                                      "bytes": mip_chain_texels(r) * 8 + r * r})
+        if cfg.variants:
+            tick(f"{sc.name}: specialized vs generic")
+            results["variants"].append(_variants(sc, detail, cfg))
+        tick(f"{sc.name}: vectorize")
+        if vectorize_timer is not None:
+            hm = methods.maps(cfg.resolutions[0]).height
+            try:
+                entry["vectorize"] = {"resolution": int(hm.shape[0]), **vectorize_timer(hm)}
+            except Exception as exc:  # the vectorizer is someone else's, still in progress: report, go on
+                entry["vectorize"] = {"error": " ".join(str(exc).split())[:200]}
+        else:
+            entry["vectorize"] = {"error": vectorize_note or "not measured"}
+        methods.release()
+        results["scenes"].append(entry)
+    tick("grid-resolution sweep")
+    sweep_scene = next((s for s in loaded if s.name.startswith("curve")), loaded[0])
+    results["grid_sweep"] = _grid_sweep(sweep_scene, cfg)
+    results["grid_sweep_scene"] = sweep_scene.name
+    results["targets"] = check_targets(results, cfg)
+    results["seconds"] = round(time.perf_counter() - t_start, 1)
+    from .bench_report import write_markdown, write_plots
+
+    results["plots"] = write_plots(results, out)
+    (out / "bench.json").write_text(json.dumps(results, indent=2, allow_nan=False, default=_json) + "\n")
+    write_markdown(results, out / "bench.md")
+    return results
+
+
+def _json(x):
+    if isinstance(x, np.generic):
+        return x.item()
+    raise TypeError(type(x).__name__)
+
+
+def _cpus() -> int:
+    import os
+
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+
+
+def _save_view(out: Path, name: str, ref, done: list, cam, cfg: BenchConfig) -> str:
+    """A labelled comparison image of one view: point sampling, --aa, 4 spp and relief at the middle R."""
+    from .compare import Comparison, write_comparison
+
+    r = cfg.resolutions[len(cfg.resolutions) // 2]
+    keep = ("path (1 spp)", "path --aa", "path 4 spp", f"relief {r}²", f"relief {r}² 4x FSAA")
+    picked = [d for k in keep for d in done if d.name == k]
+    write_comparison(out / name, Comparison(ref, picked, cam, LIGHT))
+    return name
+
+
+def _variants(sc: Scene, detail, cfg: BenchConfig) -> dict:
+    """Specialized against generic shader variant at the middle (or first) view."""
+    view = cfg.views.get("middle", next(iter(cfg.views.values())))
+    size = (cfg.size, cfg.size)
+    cam = orbit_camera(sc.mesh.centre, sc.mesh.radius, view, 35.0, size)
+    row = {"scene": sc.name}
+    for generic in (False, True):
+        r = Renderer(sc.mesh, size, detail, RenderOptions(generic=generic))
+        row["generic_ms" if generic else "specialized_ms"] = r.time(cam, LIGHT, frames=cfg.frames,
+                                                                    warmup=cfg.warmup).ms_per_frame
+        row["generic_defines" if generic else "specialized_defines"] = dict(r.defines)
+        r.release()
+    row["speedup"] = row["generic_ms"] / row["specialized_ms"]
+    return row
+
+
+def _grid_sweep(sc: Scene, cfg: BenchConfig) -> list[dict]:
+    """Figure 14: memory and ms/frame of the path shader against grid resolution, three elevations."""
+    from path_detail.encode.encoder import encode_scene
+
+    size = (cfg.size, cfg.size)
+    rows = []
+    for g in cfg.grid_sweep:
+        t0 = time.perf_counter()
+        res = encode_scene(sc.scene, grid=g)
+        enc_s = time.perf_counter() - t0
+        detail = _as_detail(res.encoded, f"{sc.name}@{g}")
+        r = Renderer(sc.mesh, size, detail)
+        for el in cfg.grid_elevations:
+            cam = orbit_camera(sc.mesh.centre, sc.mesh.radius, (30.0, el, 1.5), 35.0, size)
+            ms = r.time(cam, LIGHT, frames=cfg.frames, warmup=cfg.warmup).ms_per_frame
+            rows.append({"grid": g, "elevation": el, "ms": ms, "bytes": int(res.encoded.nbytes),
+                         "encode_seconds": enc_s, "max_list": int(detail.number("max_list", 1))})
+        r.release()
+    return rows
+
+
+def _rows(results: dict, view: str | None = None) -> list[dict]:
+    return [a for a in results["accuracy"] if view is None or a["view"] == view]
+
+
+def check_targets(results: dict, cfg: BenchConfig) -> list[dict]:
+    """The issue's targets at close and middle views, each ``met`` True / False / None (not measured)."""
+    out = []
+    views = [v for v in ("close", "middle") if v in cfg.views]
+    if not views:
+        views = list(cfg.views)[:1]
+    for sc in results["scenes"]:
+        name = sc["name"]
+        for view in views:
+            rows = {a["method"]: a for a in results["accuracy"] if a["scene"] == name and a["view"] == view}
+            point = rows.get("path (1 spp)")
+            rel1024 = rows.get("relief 1024²")
+            if point and rel1024:
+                out.append({"scene": name, "view": view, "target": "point sampling ≤ relief 1024² (ms)",
+                            "met": point["ms"] <= rel1024["ms"],
+                            "detail": f"{point['ms']:.1f} ms vs {rel1024['ms']:.1f} ms "
+                                      f"({point['ms'] / rel1024['ms']:.2f}×)"})
+            else:
+                out.append({"scene": name, "view": view, "target": "point sampling ≤ relief 1024² (ms)",
+                            "met": None, "detail": "relief 1024² not in this run"})
+            aa = rows.get("path --aa")
+            fsaa = [a for a in rows.values() if a["kind"] == "relief" and a["fsaa"]]
+            reliefs = [a for a in rows.values() if a["kind"] == "relief" and a["resolution"] <= 2048]
+            if aa is None:
+                out.append({"scene": name, "view": view, "target": "--aa ≤ relief 4× FSAA (ms)", "met": None,
+                            "detail": "--aa not implemented in the path renderer yet"})
+                out.append({"scene": name, "view": view, "target": "--aa FLIP < relief at every R ≤ 2048²",
+                            "met": None, "detail": "--aa not implemented in the path renderer yet"})
+            else:
+                # relief with 4x FSAA at 1024² when run, else the fastest one that was
+                ref_fsaa = rows.get("relief 1024² 4x FSAA") or min(fsaa, key=lambda a: a["ms"], default=None)
+                if ref_fsaa is not None:
+                    out.append({"scene": name, "view": view, "target": "--aa ≤ relief 4× FSAA (ms)",
+                                "met": aa["ms"] <= ref_fsaa["ms"],
+                                "detail": f"{aa['ms']:.1f} ms vs {ref_fsaa['method']} {ref_fsaa['ms']:.1f} ms"})
+                best = min(reliefs, key=lambda a: a["flip"], default=None)
+                if best is not None:
+                    out.append({"scene": name, "view": view, "target": "--aa FLIP < relief at every R ≤ 2048²",
+                                "met": aa["flip"] < best["flip"],
+                                "detail": f"{aa['flip']:.4f} vs best relief ({best['method']}) {best['flip']:.4f}"})
+        # memory: independent of the view
+        r = 1024
+        relief_bytes = mip_chain_texels(r) * 8 + r * r
+        out.append({"scene": name, "view": "-", "target": "memory ≥ 10× below relief 1024²",
+                    "met": sc["path_bytes"] * 10 <= relief_bytes,
+                    "detail": f"{sc['path_bytes'] / 1024:.1f} KB vs {relief_bytes / 1024:.0f} KB "
+                              f"({relief_bytes / max(sc['path_bytes'], 1):.0f}× less)"})
+    return out

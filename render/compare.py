@@ -1,0 +1,402 @@
+"""Side-by-side comparisons of the path shader with its baselines, labelled with time, memory and error.
+
+Intended CLI (for ``cli/render_cmd.py``)::
+
+    path-detail render samples/plane.obj --compare relief,geometry -o cmp.png
+    path-detail render samples/plane.obj --compare ss4,relief1024,relief1024-fsaa --view 30,20,1.2
+
+From Python::
+
+    methods = MethodSet(mesh, scene, detail, (256, 256))
+    comp = compare(methods, ["path", "aa", "relief512", "relief512-fsaa"], camera, light)
+    write_comparison("cmp.png", comp)      # one image: reference + methods, labels, insets
+    methods.release()
+
+Method names (:func:`parse_method`): ``path`` (point sampling), ``aa`` (the path shader's ``--aa``, when
+the renderer implements it), ``ssN`` (the path shader with N stratified samples per pixel), ``reliefR``
+(relief mapping at R², default 512; ``-fsaa`` adds 2×2 supersampling, the paper's "4× FSAA"),
+``geometryD`` (a displaced mesh of the R=D height map rendered by VTK in a subprocess). The reference is
+the path shader at ``reference_samples`` (64) samples per pixel; errors are mean FLIP (LDR, sRGB, 67 ppd).
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .camera import Camera
+from .image import linear_to_srgb
+from .mesh import MeshData
+from .program import SHADER_DIR
+from .relief import ReliefMaps, ReliefOptions, ReliefRenderer, relief_maps
+from .renderer import Renderer, RenderOptions
+
+DEFAULT_RELIEF = 512
+DEFAULT_GEOMETRY = 256
+REFERENCE_SAMPLES = 64
+
+_METHOD = re.compile(r"^(path|aa|ss(\d+)|relief(\d+)?(-fsaa)?|geometry(\d+)?)$")
+
+
+class InputError(ValueError):
+    """A bad method name (one line)."""
+
+
+def aa_available() -> bool:
+    """Whether the path shader implements ``VARIANT_AA`` (some shader besides config.glsl tests it)."""
+    return any("VARIANT_AA" in p.read_text(encoding="utf-8") for p in SHADER_DIR.glob("*.glsl")
+               if p.name != "config.glsl" and not p.name.startswith("relief"))
+
+
+@dataclass(frozen=True)
+class MethodSpec:
+    """One method: ``kind`` ``path`` / ``relief`` / ``geometry``; ``samples`` per pixel (path), ``aa``,
+    ``resolution`` (relief / geometry maps), ``fsaa`` (relief 2×2 supersampling)."""
+
+    kind: str
+    samples: int = 1
+    aa: bool = False
+    resolution: int = 0
+    fsaa: bool = False
+
+    @property
+    def name(self) -> str:
+        if self.kind == "path":
+            if self.aa:
+                return "path --aa" if self.samples == 1 else f"path --aa --samples {self.samples}"
+            return "path (1 spp)" if self.samples == 1 else f"path {self.samples} spp"
+        if self.kind == "relief":
+            return f"relief {self.resolution}²" + (" 4x FSAA" if self.fsaa else "")
+        return f"geometry {self.resolution}²"
+
+
+def parse_method(text: str) -> MethodSpec:
+    """``path``, ``aa``, ``ss16``, ``relief``, ``relief1024``, ``relief1024-fsaa``, ``geometry512``."""
+    m = _METHOD.match(text.strip().lower())
+    if not m:
+        raise InputError(f"unknown method {text!r} (path, aa, ssN, reliefR[-fsaa], geometryD)")
+    word = m.group(1)
+    if word == "path":
+        return MethodSpec("path")
+    if word == "aa":
+        return MethodSpec("path", aa=True)
+    if m.group(2):
+        n = int(m.group(2))
+        if not 1 <= n <= 1024:
+            raise InputError(f"{text}: samples must be 1-1024")
+        return MethodSpec("path", samples=n)
+    if word.startswith("relief"):
+        r = int(m.group(3) or DEFAULT_RELIEF)
+        if not 2 <= r <= 8192:
+            raise InputError(f"{text}: relief resolution must be 2-8192")
+        return MethodSpec("relief", resolution=r, fsaa=bool(m.group(4)))
+    d = int(m.group(5) or DEFAULT_GEOMETRY)
+    if not 2 <= d <= 4096:
+        raise InputError(f"{text}: geometry density must be 2-4096")
+    return MethodSpec("geometry", resolution=d)
+
+
+def parse_methods(text: str) -> list[MethodSpec]:
+    """A comma-separated list (``--compare relief,geometry``)."""
+    return [parse_method(t) for t in text.split(",") if t.strip()]
+
+
+@dataclass
+class Result:
+    """One method's frame: ``color`` ``(H, W, 3) float32`` linear; ``ms`` median ms/frame (None if not
+    timed); ``texture_bytes``; ``flip`` mean FLIP against the reference (None before :func:`compare`)."""
+
+    name: str
+    color: np.ndarray
+    ms: float | None
+    texture_bytes: int
+    flip: float | None = None
+    flip_map: np.ndarray | None = None
+    notes: str = ""
+    extra: dict = field(default_factory=dict)
+
+
+def relief_supersample(resolution: int) -> int:
+    """Samples per axis per texel when rasterizing relief maps: 4 up to 1024², 2 above (time)."""
+    return 4 if resolution <= 1024 else 2
+
+
+class MethodSet:
+    """Renderers for one mesh + scene at one output ``size``, created on first use and reused across views.
+
+    ``scene``: the validated paths scene (``path_detail.encode.paths.Scene``) the relief maps are
+    rasterized from; ``detail``: its encoding for the path shader (``render.detail.Detail``).
+    """
+
+    def __init__(self, mesh: MeshData, scene, detail, size: tuple[int, int], shadows: bool = True,
+                 generic: bool = False, map_cache: bool = True) -> None:
+        self.mesh, self.scene, self.detail, self.size = mesh, scene, detail, size
+        self.shadows, self.generic, self.map_cache = shadows, generic, map_cache
+        self._path: dict[bool, Renderer] = {}
+        self._relief: dict[tuple[int, bool], ReliefRenderer] = {}
+        self._maps: dict[int, ReliefMaps] = {}
+        self.aa_available = aa_available()
+
+    @property
+    def detail_bytes(self) -> int:
+        return int(self.detail.grid.nbytes + self.detail.data.nbytes) if self.detail is not None else 0
+
+    def path_renderer(self, aa: bool = False) -> Renderer:
+        if aa not in self._path:
+            opts = RenderOptions(shadows=self.shadows, generic=self.generic, aa=aa)
+            self._path[aa] = Renderer(self.mesh, self.size, self.detail, opts)
+        return self._path[aa]
+
+    def maps(self, resolution: int) -> ReliefMaps:
+        if resolution not in self._maps:
+            self._maps[resolution] = relief_maps(self.scene, resolution, relief_supersample(resolution),
+                                                 cache=self.map_cache)
+        return self._maps[resolution]
+
+    def relief_renderer(self, resolution: int, fsaa: bool = False, **options) -> ReliefRenderer:
+        key = (resolution, fsaa)
+        if options or key not in self._relief:
+            opts = ReliefOptions(shadows=self.shadows, supersample=2 if fsaa else 1, **options)
+            r = ReliefRenderer(self.mesh, self.size, self.maps(resolution), opts)
+            if options:
+                return r
+            self._relief[key] = r
+        return self._relief[key]
+
+    def reference(self, camera: Camera, light: tuple[float, float], samples: int = REFERENCE_SAMPLES) -> Result:
+        """The converged reference: the path shader at ``samples`` stratified samples per pixel."""
+        frame = self.path_renderer(False).render(camera, light, samples=samples)
+        return Result(f"reference (path {samples} spp)", frame.color[..., :3].copy(), None, self.detail_bytes)
+
+    def run(self, spec: MethodSpec, camera: Camera, light: tuple[float, float], frames: int = 5,
+            warmup: int = 1) -> Result:
+        """Render (and time, when ``frames`` > 0) one method."""
+        if spec.kind == "path":
+            if spec.aa and not self.aa_available:
+                raise InputError("path --aa: the path renderer does not implement antialiasing yet "
+                                 "(VARIANT_AA is declared but unused)")
+            r = self.path_renderer(spec.aa)
+            color = r.render(camera, light, samples=spec.samples).color[..., :3].copy()
+            ms = r.time(camera, light, frames=frames, warmup=warmup,
+                        samples_per_pixel=spec.samples).ms_per_frame if frames > 0 else None
+            return Result(spec.name, color, ms, self.detail_bytes,
+                          extra={"defines": dict(r.defines), "samples": spec.samples, "aa": spec.aa})
+        if spec.kind == "relief":
+            r = self.relief_renderer(spec.resolution, spec.fsaa)
+            color = r.render(camera, light).color[..., :3].copy()
+            ms = r.time(camera, light, frames=frames, warmup=warmup).ms_per_frame if frames > 0 else None
+            m = r.maps
+            return Result(spec.name, color, ms, m.nbytes, notes=m.format_text,
+                          extra={"resolution": spec.resolution, "fsaa": spec.fsaa,
+                                 "linear_steps": r.options.linear_steps, "binary_steps": r.options.binary_steps,
+                                 "map_supersample": m.supersample, "map_seconds": m.seconds})
+        from .geometry_baseline import render_geometry
+
+        g = render_geometry(self.mesh, self.maps(spec.resolution), camera, light, spec.resolution,
+                            frames=max(frames, 1), warmup=warmup)
+        return Result(spec.name, g.color, g.ms, g.nbytes, notes=f"{g.triangles} triangles",
+                      extra={"triangles": g.triangles, "mesh_bytes": g.nbytes})
+
+    def release(self) -> None:
+        for r in (*self._path.values(), *self._relief.values()):
+            r.release()
+        self._path.clear()
+        self._relief.clear()
+
+
+# --- error ---------------------------------------------------------------------------------------------
+
+
+def flip_error(reference: np.ndarray, test: np.ndarray) -> tuple[float, np.ndarray]:
+    """Mean FLIP error and the ``(H, W) float32`` error map of two linear RGB ``(H, W, 3)`` images
+    (compared as 8-bit-range sRGB, LDR FLIP, 67 pixels per degree)."""
+    try:
+        import flip_evaluator as flip
+    except ImportError as exc:
+        raise InputError("FLIP needs the flip-evaluator package (pip install flip-evaluator)") from exc
+    ref = np.ascontiguousarray(linear_to_srgb(reference[..., :3]), dtype=np.float32)
+    tst = np.ascontiguousarray(linear_to_srgb(test[..., :3]), dtype=np.float32)
+    err, mean, _ = flip.evaluate(ref, tst, "LDR", inputsRGB=True, applyMagma=False)
+    return float(mean), np.asarray(err, dtype=np.float32).reshape(ref.shape[:2])
+
+
+def psnr(reference: np.ndarray, test: np.ndarray) -> float:
+    """PSNR (dB) of the sRGB-encoded images (100 for identical images)."""
+    a, b = linear_to_srgb(reference[..., :3]), linear_to_srgb(test[..., :3])
+    mse = float(np.mean((a - b) ** 2))
+    return 100.0 if mse <= 1e-10 else float(10.0 * np.log10(1.0 / mse))
+
+
+@dataclass
+class Comparison:
+    """The reference and each method's result for one view."""
+
+    reference: Result
+    results: list[Result]
+    camera: Camera
+    light: tuple[float, float]
+    skipped: list[str] = field(default_factory=list)  # one line per method that could not run
+
+
+def compare(methods: MethodSet, specs: list[MethodSpec | str], camera: Camera, light: tuple[float, float],
+            reference_samples: int = REFERENCE_SAMPLES, frames: int = 5, warmup: int = 1) -> Comparison:
+    """Render the reference and every method for one view, time them and measure their FLIP error.
+
+    A method that cannot run here (``aa`` before the renderer has it, ``geometry`` without an off-screen
+    VTK) is listed in :attr:`Comparison.skipped` with its reason instead of failing the comparison.
+    """
+    from .geometry_baseline import GeometryUnavailable
+
+    ref = methods.reference(camera, light, reference_samples)
+    out, skipped = [], []
+    for s in specs:
+        spec = parse_method(s) if isinstance(s, str) else s
+        try:
+            res = methods.run(spec, camera, light, frames=frames, warmup=warmup)
+        except (InputError, GeometryUnavailable) as exc:
+            skipped.append(f"{spec.name}: {exc}")
+            continue
+        res.flip, res.flip_map = flip_error(ref.color, res.color)
+        res.extra["psnr"] = psnr(ref.color, res.color)
+        out.append(res)
+    return Comparison(ref, out, camera, light, skipped)
+
+
+# --- the picture ---------------------------------------------------------------------------------------
+
+LABEL_LINES = 4
+
+
+def label_height(width: int) -> int:
+    """Pixels of the label strip under a panel ``width`` wide."""
+    return LABEL_LINES * max(9, width // 22)
+
+
+def inset_size(width: int) -> int:
+    """Side of each of the two square insets under a panel (half its width)."""
+    return width // 2
+
+
+def composite_size(panels: int, width: int, height: int, insets: bool = True) -> tuple[int, int]:
+    """``(W, H)`` pixels of :func:`comparison_image` for ``panels`` panels of ``width × height``."""
+    return panels * width, height + label_height(width) + (inset_size(width) if insets else 0)
+
+
+def _windows(err: np.ndarray, side: int, count: int = 2) -> list[tuple[int, int]]:
+    """Top-left corners of up to ``count`` non-overlapping ``side × side`` windows of largest mean error."""
+    h, w = err.shape
+    side = max(1, min(side, h, w))
+    c = np.pad(np.cumsum(np.cumsum(err.astype(np.float64), 0), 1), ((1, 0), (1, 0)))
+    s = c[side:, side:] - c[:-side, side:] - c[side:, :-side] + c[:-side, :-side]
+    picks: list[tuple[int, int]] = []
+    s = s.copy()
+    for _ in range(count):
+        y, x = np.unravel_index(int(np.argmax(s)), s.shape)
+        picks.append((int(y), int(x)))
+        s[max(0, y - side + 1): y + side, max(0, x - side + 1): x + side] = -np.inf
+        if not np.isfinite(s).any():
+            break
+    return picks
+
+
+def _crop_zoom(img: np.ndarray, y: int, x: int, side: int, out: int) -> np.ndarray:
+    crop = img[y : y + side, x : x + side]
+    idx = (np.arange(out) * side // out).clip(0, side - 1)
+    return crop[idx][:, idx]
+
+
+def _label(res: Result) -> list[str]:
+    ms = "—" if res.ms is None else f"{res.ms:.1f} ms/frame"
+    kb = f"{res.texture_bytes / 1024:.0f} KB" if res.texture_bytes < 10 * 1024**2 else \
+        f"{res.texture_bytes / 1024**2:.1f} MB"
+    flip = "FLIP —" if res.flip is None else f"FLIP {res.flip:.4f}"
+    return [res.name, ms, kb, flip]
+
+
+def comparison_image(comp: Comparison, insets: bool = True) -> np.ndarray:
+    """The figure as ``(H, W, 3) uint8`` sRGB: reference then methods left to right, each labelled with its
+    name, ms/frame, texture bytes and FLIP error; under each, zoomed insets of the two windows where the
+    methods differ most from the reference (marked on the panels)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+    from matplotlib.patches import Rectangle
+
+    panels = [comp.reference, *comp.results]
+    h, w = comp.reference.color.shape[:2]
+    lab = label_height(w)
+    ins = inset_size(w) if insets else 0
+    total_w, total_h = composite_size(len(panels), w, h, insets)
+    canvas = np.full((total_h, total_w, 3), 24, dtype=np.uint8)
+    side = max(4, min(w, h) // 6)
+    windows: list[tuple[int, int]] = []
+    if insets and comp.results:
+        err = np.max([r.flip_map for r in comp.results if r.flip_map is not None], axis=0)
+        windows = _windows(err, side, 2)
+    for k, res in enumerate(panels):
+        srgb = np.round(linear_to_srgb(res.color[..., :3]) * 255).astype(np.uint8)
+        canvas[:h, k * w:(k + 1) * w] = srgb
+        for j, (y, x) in enumerate(windows):
+            zoom = _crop_zoom(srgb, y, x, side, ins)
+            canvas[h + lab: h + lab + ins, k * w + j * ins: k * w + (j + 1) * ins] = zoom
+    dpi = 100
+    fig = Figure(figsize=(total_w / dpi, total_h / dpi), dpi=dpi)
+    FigureCanvasAgg(fig)
+    ax = fig.add_axes((0, 0, 1, 1))
+    ax.imshow(canvas, interpolation="nearest", extent=(0, total_w, total_h, 0))
+    ax.set_xlim(0, total_w)
+    ax.set_ylim(total_h, 0)
+    ax.axis("off")
+    line = lab / LABEL_LINES
+    font = max(4.0, line * 0.72 * 72 / dpi)
+    colours = ("#ffcc33", "#33ccff")
+    for k, res in enumerate(panels):
+        for i, text in enumerate(_label(res)):
+            ax.text(k * w + 3, h + (i + 0.55) * line, text, color="white" if i else "#ffe680",
+                    fontsize=font, va="center", ha="left", family="DejaVu Sans")
+        for j, (y, x) in enumerate(windows):
+            ax.add_patch(Rectangle((k * w + x, y), side, side, fill=False, lw=0.8, ec=colours[j]))
+            ax.add_patch(Rectangle((k * w + j * ins + 0.5, h + lab + 0.5), ins - 1, ins - 1, fill=False,
+                                   lw=0.8, ec=colours[j]))
+    fig.canvas.draw()
+    rgba = np.asarray(fig.canvas.buffer_rgba())
+    return np.ascontiguousarray(rgba[:total_h, :total_w, :3])
+
+
+def write_srgb8(path: str | Path, pixels: np.ndarray, format_suffix: str | None = None) -> None:
+    """Write an ``(H, W, 3) uint8`` sRGB image with OpenImageIO (``.png``, ``.jpg``, ``.tif``)."""
+    import OpenImageIO as oiio
+
+    path = Path(path)
+    fmt = (format_suffix or path.suffix).lower().lstrip(".")
+    out = oiio.ImageOutput.create(fmt or str(path))
+    if out is None:
+        raise OSError(f"{path}: OpenImageIO cannot write this format ({oiio.geterror()})")
+    h, w, c = pixels.shape
+    if not out.open(str(path), oiio.ImageSpec(w, h, c, "uint8")):
+        raise OSError(f"{path}: cannot write ({out.geterror()})")
+    ok = out.write_image(np.ascontiguousarray(pixels, dtype=np.uint8))
+    out.close()
+    if not ok:
+        raise OSError(f"{path}: write failed")
+
+
+def write_comparison(path: str | Path, comp: Comparison, insets: bool = True,
+                     format_suffix: str | None = None) -> tuple[int, int]:
+    """Write :func:`comparison_image` to ``path``; returns its ``(W, H)``."""
+    img = comparison_image(comp, insets)
+    write_srgb8(path, img, format_suffix)
+    return img.shape[1], img.shape[0]
+
+
+def comparison_report(comp: Comparison) -> dict:
+    """The numbers of a comparison as JSON-ready data."""
+    return {
+        "reference": comp.reference.name,
+        "methods": [{"name": r.name, "ms_per_frame": r.ms, "texture_bytes": r.texture_bytes, "flip": r.flip,
+                     "psnr": r.extra.get("psnr"), "notes": r.notes,
+                     **{k: v for k, v in r.extra.items() if k != "psnr"}} for r in comp.results],
+        "skipped": comp.skipped,
+    }
