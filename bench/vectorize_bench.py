@@ -46,9 +46,9 @@ def main() -> None:
         t0 = time.perf_counter()
         case = make_map(args.size, src)
         t_make = time.perf_counter() - t0
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         res = pipeline.vectorize_file(src, pipeline.Options(scale=SCALE))
-        total = time.perf_counter() - t0
+        total, cpu = time.perf_counter() - t0, time.process_time() - c0
     found = np.concatenate([fit.sample(fp.segs, 0.5) for fp in res.paths])
     truth = np.concatenate(case.polylines(0.5))
     report = {
@@ -63,6 +63,7 @@ def main() -> None:
         "chamfer_px": round(compare.chamfer(found, truth), 4),
         "fit_rms_px": res.stats["fit_rms_px"],
         "seconds_total": round(total, 3),
+        "cpu_seconds": round(cpu, 3),
         "stages": res.stats["stages"],
         "seconds_make_map": round(t_make, 2),
     }
@@ -70,7 +71,7 @@ def main() -> None:
     print(f"dense engraving {args.size}² ({report['truth_paths']} strokes, {report['truth_segments']} segments)")
     for k, v in report["stages"].items():
         print(f"  {k:{width}s} {v:7.3f} s")
-    print(f"  {'total':{width}s} {total:7.3f} s")
+    print(f"  {'total':{width}s} {total:7.3f} s   (process CPU time {cpu:.2f} s; wall time depends on the load)")
     print(f"  {report['paths']} paths, {report['segments']} segments ({report['lines']} lines, "
           f"{report['quadratics']} quadratics), {report['profiles']} profiles; chamfer {report['chamfer_px']} px")
     if args.json:

@@ -53,7 +53,8 @@ def bench(
     output: Annotated[Path, typer.Option("-o", "--output", help="Folder for bench.md, bench.json, plots.")] = Path(
         "bench-out"),
     size: Annotated[int | None, typer.Option("--size", min=16, max=4096, help="Image side in pixels.")] = None,
-    resolutions: Annotated[str | None, typer.Option("--resolutions", help="Relief map sizes, e.g. 256,512,1024.")] = None,
+    resolutions: Annotated[str | None, typer.Option("--resolutions",
+                                                    help="Relief map sizes, e.g. 256,512,1024.")] = None,
     reference_samples: Annotated[int | None, typer.Option("--reference-samples", min=1, max=1024,
                                                           help="Samples per pixel of the reference.")] = None,
     frames: Annotated[int | None, typer.Option("--frames", min=1, help="Timed frames (median).")] = None,

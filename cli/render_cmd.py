@@ -48,6 +48,8 @@ def render(
     light: Annotated[str | None, typer.Option("--light", help="AZIMUTH,ELEVATION of the light, degrees.")] = None,
     no_shadows: Annotated[bool, typer.Option("--no-shadows", help="Do not trace shadows (section 5.6).")] = False,
     generic: Annotated[bool, typer.Option("--generic", help="Force the all-on shader variant.")] = False,
+    aa: Annotated[bool, typer.Option("--aa", help="Antialiasing: 4 in-shader samples per pixel (section 5.7's "
+                                      "supersampling; region sampling not implemented).")] = False,
     samples: Annotated[int, typer.Option("--samples", min=1, max=1024, help="Samples per pixel "
                                          "(stratified supersampling; 64 makes a converged reference).")] = 1,
     flat: Annotated[bool, typer.Option("--flat", help="Do not track the mesh's curvature along the ray.")] = False,
@@ -77,7 +79,7 @@ def render(
         source = None if no_detail else (detail or find_sidecar(model))
         scene = load_detail(source) if source is not None else None
     camera = cam.orbit_camera(mesh.centre, mesh.radius, view_t, fov, (width, height))
-    options = RenderOptions(shadows=not no_shadows, generic=generic, curved=False if flat else None)
+    options = RenderOptions(shadows=not no_shadows, generic=generic, aa=aa, curved=False if flat else None)
     renderer = Renderer(mesh, (width, height), scene, options)
     frame = renderer.render(camera, light_t, samples=samples)
     timing = renderer.time(camera, light_t, frames=frames, warmup=warmup, samples_per_pixel=samples)
@@ -124,6 +126,7 @@ def render(
         "view": list(view_t),
         "fov": fov,
         "light": list(light_t),
+        "aa": aa,
         "samples": samples,
         "frames": timing.frames,
         "warmup": timing.warmup,

@@ -238,8 +238,9 @@ def _dedupe_lists(lists: CellLists) -> tuple[np.ndarray, np.ndarray]:
             x ^= x >> np.uint64(29)
             x *= (pos.astype(np.uint64) + np.uint64(1)) * np.uint64(0xFF51AFD7ED558CCD) | np.uint64(1)
             h.append(np.add.reduceat(x, lists.starts) if len(x) else np.zeros(nc, dtype=np.uint64))
-    keys = np.stack([lists.counts.astype(np.uint64), h[0], h[1]], axis=1)
-    _, first, inv = np.unique(keys, axis=0, return_index=True, return_inverse=True)
+    with np.errstate(over="ignore"):
+        keys = h[0] ^ (h[1] * np.uint64(0x94D049BB133111EB)) ^ (lists.counts.astype(np.uint64) << np.uint64(40))
+    _, first, inv = np.unique(keys, return_index=True, return_inverse=True)
     inv = inv.reshape(-1)
     rank = np.empty(len(first), dtype=np.int64)
     rank[np.argsort(first, kind="stable")] = np.arange(len(first))

@@ -28,6 +28,7 @@ def write_plots(results: dict, out: Path) -> list[str]:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import FormatStrFormatter, LogLocator, NullFormatter
 
     written = []
     views = list(results["config"]["views"])
@@ -53,6 +54,10 @@ def write_plots(results: dict, out: Path) -> list[str]:
             ax.step(fx, fy, where="post", color="black", lw=0.8, ls="--", label="Pareto front", zorder=2)
             ax.set_xscale("log")
             ax.set_yscale("log")
+            for axis in (ax.xaxis, ax.yaxis):
+                axis.set_minor_formatter(NullFormatter())
+                axis.set_major_locator(LogLocator(base=10.0, subs=(1.0, 2.0, 5.0)))
+                axis.set_major_formatter(FormatStrFormatter("%g"))
             ax.set_xlabel("ms / frame")
             ax.set_ylabel("mean FLIP vs reference")
             ax.set_title(f"{name} — {view}", fontsize=9)
@@ -173,7 +178,8 @@ def write_markdown(results: dict, dest: Path) -> None:
         lines.append(f"| {sc['name']} | {_kb(sc['path_bytes'])} ({sc['grid']} / {sc['data']}) | "
                      + " | ".join(_kb(rel[f"relief {r}²"]) for r in (256, 512, 1024, 2048))
                      + f" | {rel['relief 1024²'] / sc['path_bytes']:.0f}× |")
-    lines += ["", "The paper's Table 1 (GeForce 8800) for comparison:", "", "| figure | fps | memory KB | grid / data |",
+    lines += ["", "The paper's Table 1 (GeForce 8800) for comparison:", "",
+              "| figure | fps | memory KB | grid / data |",
               "|---|---|---|---|"]
     for fig_name, fps, kb, res in PAPER_TABLE1:
         lines.append(f"| {fig_name} | {fps} | {kb} | {res} |")
@@ -206,6 +212,7 @@ def write_markdown(results: dict, dest: Path) -> None:
         if "error" in vec:
             vtext = f"not measured: {vec['error']}"
         else:
-            vtext = f"{vec.get('seconds', 0):.2f} s on its {vec.get('resolution')}² height map, {vec.get('paths')} paths"
+            vtext = (f"{vec.get('seconds', 0):.2f} s on its {vec.get('resolution')}² height map, "
+                     f"{vec.get('paths')} paths")
         lines.append(f"| {sc['name']} | {sc['elements']} | {sc['encode_seconds']:.3f} | {maps} | {vtext} |")
     dest.write_text("\n".join(lines) + "\n", encoding="utf-8")

@@ -41,7 +41,7 @@ import numpy as np
 from .camera import orbit_camera
 from .compare import MethodSet, MethodSpec, flip_error, psnr
 from .context import get_context, gl_renderer
-from .detail import _as_detail, find_sidecar
+from .detail import as_detail, find_sidecar
 from .mesh import MeshData, load_mesh
 from .relief import mip_chain_texels
 from .renderer import Renderer, RenderOptions
@@ -87,7 +87,7 @@ class BenchConfig:
     @classmethod
     def quick(cls) -> BenchConfig:
         """Under 2 minutes on a 2-core llvmpipe machine (one scene)."""
-        return cls(preset="quick", size=128, views={"close": (20.0, 55.0, 0.55), "grazing": (30.0, 8.0, 1.5)},
+        return cls(preset="quick", size=256, views={"close": (20.0, 55.0, 0.55), "middle": (30.0, 40.0, 1.5)},
                    resolutions=(256, 512), samples=(4,), reference_samples=16, frames=3, warmup=1,
                    map_supersample=2, grid_sweep=(8, 32, 128), grid_elevations=(80.0, 45.0, 15.0),
                    geometry=None)
@@ -203,7 +203,7 @@ def run_bench(scenes: list[str | Path], cfg: BenchConfig, out_dir: str | Path,
             progress(text, steps_total)
 
     for sc in loaded:
-        detail = _as_detail(sc.encoded.encoded, sc.name)
+        detail = as_detail(sc.encoded.encoded, sc.name)
         rep = sc.encoded.report()
         entry = {"name": sc.name, "source": sc.source, "mesh": Path(sc.mesh.source).name,
                  "triangles": int(len(sc.mesh.faces)), "encode_seconds": sc.encode_seconds,
@@ -326,7 +326,7 @@ def _grid_sweep(sc: Scene, cfg: BenchConfig) -> list[dict]:
         t0 = time.perf_counter()
         res = encode_scene(sc.scene, grid=g)
         enc_s = time.perf_counter() - t0
-        detail = _as_detail(res.encoded, f"{sc.name}@{g}")
+        detail = as_detail(res.encoded, f"{sc.name}@{g}")
         r = Renderer(sc.mesh, size, detail)
         for el in cfg.grid_elevations:
             cam = orbit_camera(sc.mesh.centre, sc.mesh.radius, (30.0, el, 1.5), 35.0, size)

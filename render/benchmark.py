@@ -23,7 +23,7 @@ import numpy as np
 
 from .camera import orbit_camera
 from .context import get_context, gl_renderer
-from .detail import Detail, _as_detail, find_sidecar, load_detail
+from .detail import Detail, as_detail, find_sidecar, load_detail
 from .mesh import MeshData, load_mesh
 from .renderer import Renderer, RenderOptions
 
@@ -141,7 +141,7 @@ def main(argv: list[str] | None = None) -> int:
     rows = []
     plane = load_mesh(SAMPLES / "plane.obj")
     res = encode_scene(parse_scene(isolated_grooves_scene()).scene)
-    rows.append(bench_scene("isolated straight grooves", plane, _as_detail(res.encoded, "isolated"),
+    rows.append(bench_scene("isolated straight grooves", plane, as_detail(res.encoded, "isolated"),
                             args.size, args.frames, args.warmup))
     for model in [m for m in args.models.split(",") if m]:
         mesh = load_mesh(SAMPLES / f"{model}.obj")

@@ -185,10 +185,10 @@ def read_encoded_file(path: str | Path) -> Detail:
         result = read_encoded(path)
     except ValueError as exc:  # the encoder's EncodedReadError: one line naming the file
         raise InputError(" ".join(str(exc).split())) from exc
-    return _as_detail(result, str(path))
+    return as_detail(result, str(path))
 
 
-def _as_detail(result: Any, source: str) -> Detail:
+def as_detail(result: Any, source: str = "") -> Detail:
     """Adapt the encoder's result (object with ``grid``/``data``/``meta`` or a tuple) to :class:`Detail`."""
     if isinstance(result, Detail):
         return result
@@ -242,3 +242,6 @@ def _encode_to(source: Path, dest: Path, **options: Any) -> None:
     finally:
         if tmp.exists():
             tmp.unlink()
+
+
+_as_detail = as_detail  # the earlier private name, still used by some callers

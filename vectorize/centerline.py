@@ -31,6 +31,8 @@ from .skeleton import Graph
 CENTROID_LEVEL = 0.3
 JUNCTION_REACH = 1.5
 THROUGH_ANGLE_DEG = 30.0
+#: skeleton points refined together (memory: points x samples across)
+REFINE_BATCH = 20000
 
 
 @dataclass
@@ -67,19 +69,25 @@ def sample(field_: np.ndarray, xy: np.ndarray) -> np.ndarray:
     return ndimage.map_coordinates(field_, coords.reshape(2, -1), order=1, mode="nearest").reshape(xy.shape[:-1])
 
 
-def _tangents(p: np.ndarray, k: int = 3) -> np.ndarray:
+def _tangents(p: np.ndarray, k: int = 3, lo: np.ndarray | None = None, hi: np.ndarray | None = None) -> np.ndarray:
+    """Unit tangents by central differences over ``k`` points, within each chain ``[lo, hi]`` (per point
+    index bounds; the whole array when not given)."""
     if len(p) < 2:
         return np.tile([1.0, 0.0], (len(p), 1))
     idx = np.arange(len(p))
-    a = p[np.clip(idx + k, 0, len(p) - 1)] - p[np.clip(idx - k, 0, len(p) - 1)]
+    lo = np.zeros(len(p), int) if lo is None else lo
+    hi = np.full(len(p), len(p) - 1) if hi is None else hi
+    a = p[np.minimum(idx + k, hi)] - p[np.maximum(idx - k, lo)]
     n = np.linalg.norm(a, axis=1, keepdims=True)
     return np.where(n > 1e-9, a / np.maximum(n, 1e-9), np.array([1.0, 0.0]))
 
 
-def refine(points: np.ndarray, depth: np.ndarray, half: np.ndarray, iterations: int = 2) -> tuple[np.ndarray, ...]:
+def refine(points: np.ndarray, depth: np.ndarray, half: np.ndarray, iterations: int = 2,
+           bounds: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[np.ndarray, ...]:
     """Move each point ``(n, 2)`` px to the depth centroid across the feature.
 
-    ``depth`` ``(H, W)``: positive into the feature; ``half``: per point half-width estimate (px).
+    ``depth`` ``(H, W)``: positive into the feature; ``half``: per point half-width estimate (px);
+    ``bounds``: per point, the first and last index of its chain, when ``points`` holds several chains.
     Returns ``(points, centre_depth, x50, area)``: refined points, the depth at each, the half-depth
     lateral offset of the cross-section (px, NaN where it was not found), and the cross-section's area
     (depth x px; blur does not change it, and its square root is linear in a taper's scale).
@@ -91,15 +99,16 @@ def refine(points: np.ndarray, depth: np.ndarray, half: np.ndarray, iterations: 
     offs = np.linspace(-reach, reach, int(round(4 * reach)) + 1)
     centre = len(offs) // 2
     lim = half[:, None] * 1.6 + 2.0
+    lo, hi = bounds if bounds is not None else (None, None)
     for _ in range(iterations):
-        t = _tangents(p)
+        t = _tangents(p, 3, lo, hi)
         n = np.stack([-t[:, 1], t[:, 0]], axis=1)
         xy = p[:, None, :] + offs[None, :, None] * n[:, None, :]
         d = sample(depth, xy)
         d = np.where(np.abs(offs)[None, :] <= lim, d, 0.0)
         shift = _centroid(d, offs, centre)
         p = p + np.clip(shift, -lim[:, 0] * 0.6, lim[:, 0] * 0.6)[:, None] * n
-    t = _tangents(p)
+    t = _tangents(p, 3, lo, hi)
     n = np.stack([-t[:, 1], t[:, 0]], axis=1)
     xy = p[:, None, :] + offs[None, :, None] * n[:, None, :]
     d = np.where(np.abs(offs)[None, :] <= lim, sample(depth, xy), 0.0)
@@ -201,17 +210,41 @@ def build_chains(g: Graph, depth: np.ndarray, shape: tuple[int, int]) -> list[Ch
     refined_area: dict[int, np.ndarray] = {}
     x50s: dict[int, np.ndarray] = {}
     hw_edge: dict[int, float] = {}
-    for e in g.edges.values():
+    edges = list(g.edges.values())
+    xys, hws = [], []
+    for e in edges:
         px = e.pixels.astype(float)
-        xy = np.stack([px[:, 1] + 0.5, px[:, 0] + 0.5], axis=1) if len(px) else np.zeros((0, 2))
-        hw = hwf[e.pixels[:, 0], e.pixels[:, 1]] if len(px) else np.zeros(0)
+        xys.append(np.stack([px[:, 1] + 0.5, px[:, 0] + 0.5], axis=1) if len(px) else np.zeros((0, 2)))
+        hws.append(hwf[e.pixels[:, 0], e.pixels[:, 1]] if len(px) else np.zeros(0))
+    # all edges at once (bounded batches keep the samples' memory small)
+    parts: list[tuple[np.ndarray, ...]] = []
+    i = 0
+    while i < len(edges):
+        j, n = i, 0
+        while j < len(edges) and (n == 0 or n + len(xys[j]) <= REFINE_BATCH):
+            n += len(xys[j])
+            j += 1
+        lo, hi, start = [], [], 0
+        for xy in xys[i:j]:
+            lo.append(np.full(len(xy), start))
+            hi.append(np.full(len(xy), start + len(xy) - 1))
+            start += len(xy)
+        parts.append(refine(np.concatenate(xys[i:j]), depth, np.maximum(np.concatenate(hws[i:j]), 1.0),
+                            bounds=(np.concatenate(lo).astype(int), np.concatenate(hi).astype(int))))
+        i = j
+    allp, allc, allx, alla = (np.concatenate([q[k] for q in parts]) if parts else np.zeros((0, 2) if k == 0
+                              else 0) for k in range(4))
+    start = 0
+    for e, xy, hw in zip(edges, xys, hws, strict=True):
+        sl = slice(start, start + len(xy))
+        start += len(xy)
+        p, cd, x50, ar = allp[sl], allc[sl], allx[sl], alla[sl]
         hw_edge[e.id] = float(np.median(hw)) if len(hw) else 1.0
         keep = np.ones(len(xy), bool)
         for nid in (e.a, e.b):
             if nid in junctions and len(xy):
                 r = JUNCTION_REACH * node_hw[nid] + 1.5
                 keep &= np.linalg.norm(xy - g.nodes[nid].xy, axis=1) > r
-        p, cd, x50, ar = refine(xy, depth, np.maximum(hw, 1.0))
         p, cd, x50, ar = p[keep], cd[keep], x50[keep], ar[keep]
         closed = e.a == e.b and e.a not in junctions
         ps = _smooth_resample(p, closed=closed) if len(p) >= 2 else p
@@ -389,8 +422,10 @@ def _place_ends(ch: Chain, depth: np.ndarray, shape: tuple[int, int], junctions:
             d = -d
         last = p[1]
         ref_d = np.nanmedian(dep[1 : 1 + max(2, int(2 * ch.half_width))])
-        ts = np.arange(0.0, 4.0 * ch.half_width + 6.0, 0.25)
-        along = sample(depth, last[None, :] + ts[:, None] * d[None, :])
+        # follow the stroke's own bend beyond the last point (a spiral's inner end curls)
+        ray = continuation(inner[::-1], 4.0 * ch.half_width + 6.0)
+        ts = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(ray, axis=0), axis=1))])
+        along = sample(depth, ray)
         new = p[0]
         if np.isfinite(ref_d) and ref_d > 0:
             below = np.nonzero(along < 0.5 * ref_d)[0]
@@ -399,7 +434,8 @@ def _place_ends(ch: Chain, depth: np.ndarray, shape: tuple[int, int], junctions:
                 a, b = along[i - 1], along[i]
                 t50 = ts[i - 1] + (a - 0.5 * ref_d) / max(a - b, 1e-30) * 0.25
                 x50 = ch.x50 if np.isfinite(ch.x50) else 0.5 * ch.half_width
-                new = last + max(0.0, t50 - x50) * d
+                k = int(np.clip(np.searchsorted(ts, max(0.0, t50 - x50)), 0, len(ray) - 1))
+                new = ray[k]
         # the image border: an end that reaches it runs on (an open end)
         reach = ch.half_width * 1.6 + 3.0
         outside = not (0.0 <= new[0] <= w and 0.0 <= new[1] <= h)
@@ -412,6 +448,32 @@ def _place_ends(ch: Chain, depth: np.ndarray, shape: tuple[int, int], junctions:
             ch.points, ch.depth, ch.area = p, dep, ar
         else:
             ch.points, ch.depth, ch.area = p[::-1], dep[::-1], ar[::-1]
+
+
+def continuation(tail: np.ndarray, length: float, step: float = 0.25) -> np.ndarray:
+    """Points every ``step`` px (arc length) continuing ``tail (n, 2)`` beyond its last point for
+    ``length`` px, along a parabola fitted to it in the frame of its chord -- a line unless the tail
+    clearly bends (the curvature's t-statistic above 3). The first point is ``tail[-1]``."""
+    c = tail[-1]
+    d = tail[-1] - tail[0]
+    if len(tail) < 2 or np.linalg.norm(d) < 1e-9:
+        return c[None, :].copy()
+    d = d / np.linalg.norm(d)
+    n = np.array([-d[1], d[0]])
+    x, y = (tail - c) @ d, (tail - c) @ n
+    a = np.array([0.0, 0.0, 0.0])
+    if len(tail) >= 3:
+        a = np.array([0.0, *np.polyfit(x, y, 1)])
+    if len(tail) >= 8:
+        q, cov = np.polyfit(x, y, 2, cov=True)
+        if abs(q[0]) > 3.0 * np.sqrt(max(cov[0, 0], 1e-30)):
+            a = q
+    xs = np.arange(0.0, length * 1.5 + step, step / 4)
+    ys = np.polyval(a, xs) - np.polyval(a, 0.0)
+    pts = c + xs[:, None] * d + ys[:, None] * n
+    arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))])
+    keep = np.searchsorted(arc, np.arange(0.0, length + 1e-9, step))
+    return pts[np.clip(keep, 0, len(pts) - 1)]
 
 
 def _border_hit(p: np.ndarray, d: np.ndarray, w: int, h: int, reach: float) -> np.ndarray | None:

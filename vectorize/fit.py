@@ -67,7 +67,7 @@ def _project_quad(p: np.ndarray, p0: np.ndarray, c: np.ndarray, p2: np.ndarray, 
     return t
 
 
-def fit_quad(p: np.ndarray, iterations: int = 5) -> tuple[np.ndarray, float]:
+def fit_quad(p: np.ndarray, iterations: int = 3) -> tuple[np.ndarray, float]:
     """Control point of the quadratic through ``p[0]`` and ``p[-1]`` closest to ``p`` (orthogonal
     distances); returns ``(ctrl, max distance)``.
 
@@ -264,12 +264,24 @@ def sample(segs: list[Seg], spacing: float = 0.25) -> np.ndarray:
     return np.concatenate(out) if out else np.zeros((0, 2))
 
 
-def distances(segs: list[Seg], pts: np.ndarray, spacing: float = 0.05) -> np.ndarray:
-    """Distance (px) of each of ``pts (n, 2)`` to the curve made of ``segs``."""
+def distances(segs: list[Seg], pts: np.ndarray, spacing: float = 0.25) -> np.ndarray:
+    """Distance (px) of each of ``pts (n, 2)`` to the curve made of ``segs``: to the chords of a
+    sampling every ``spacing`` px around the nearest sample (chord error ``spacing² / 8R``)."""
     if not segs or len(pts) == 0:
         return np.full(len(pts), np.inf)
-    d, _ = cKDTree(sample(segs, spacing)).query(pts)
-    return d
+    q = sample(segs, spacing)
+    if len(q) < 2:
+        return np.linalg.norm(pts - q[0], axis=1)
+    _, i = cKDTree(q).query(pts)
+    best = np.full(len(pts), np.inf)
+    for j in (i - 1, i):
+        j = np.clip(j, 0, len(q) - 2)
+        a, b = q[j], q[j + 1]
+        d = b - a
+        ll = np.maximum(np.einsum("ij,ij->i", d, d), 1e-18)
+        t = np.clip(np.einsum("ij,ij->i", pts - a, d) / ll, 0.0, 1.0)
+        best = np.minimum(best, np.linalg.norm(pts - (a + t[:, None] * d), axis=1))
+    return best
 
 
 def closest_point(segs: list[Seg], x: np.ndarray) -> tuple[int, float, np.ndarray]:

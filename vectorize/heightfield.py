@@ -199,6 +199,25 @@ def base_surface(h: np.ndarray, window: int, sigma: float = 0.0) -> np.ndarray:
     return _refine(h, base, k, sigma, quantum)
 
 
+def _normalized_blur(r: np.ndarray, w: np.ndarray, sigma: float) -> np.ndarray:
+    """``G*(w r) / G*w`` (0 where the weights vanish), zero outside the image so that only data count;
+    on a grid coarser by 2 when ``sigma`` is large (the result is smooth), interpolated back."""
+    h, wd = r.shape
+    f = 2 if sigma >= 4.0 and min(h, wd) >= 64 else 1
+    if f > 1:
+        size = (wd // f, h // f)
+        wr = cv2.resize(r * w, size, interpolation=cv2.INTER_AREA)
+        ww = cv2.resize(w, size, interpolation=cv2.INTER_AREA)
+    else:
+        wr, ww = r * w, w
+    num = cv2.GaussianBlur(wr, (0, 0), sigma / f, borderType=cv2.BORDER_CONSTANT)
+    den = cv2.GaussianBlur(ww, (0, 0), sigma / f, borderType=cv2.BORDER_CONSTANT)
+    out = np.where(den > 0.05, num / np.maximum(den, 1e-6), 0.0).astype(np.float32)
+    if f > 1:
+        out = cv2.resize(out, (wd, h), interpolation=cv2.INTER_LINEAR)
+    return out
+
+
 def _refine(h: np.ndarray, base: np.ndarray, k: int, sigma: float, quantum: float) -> np.ndarray:
     """Add to ``base`` the smooth part of ``h - base`` over the featureless pixels (normalized
     convolution, Gaussian of ``k/6``), coarse to fine: first only the clearly featureless pixels (robust
@@ -209,14 +228,11 @@ def _refine(h: np.ndarray, base: np.ndarray, k: int, sigma: float, quantum: floa
     base = base.astype(np.float32)
     for frac in (0.15, 0.15, 0.08, 0.03, 0.03):
         r = h - base
-        hp = r - cv2.GaussianBlur(r, (0, 0), s_nc, borderType=cv2.BORDER_REFLECT)
+        hp = r - _normalized_blur(r, np.ones_like(r), s_nc)
         amp = _percentile(np.abs(hp), 99.9) if hp.size >= 1000 else float(np.abs(hp).max())
         quiet = (np.abs(hp) <= max(4.0 * sigma, frac * amp, 1.5 * quantum)).astype(np.float32)
         quiet = cv2.erode(quiet, np.ones((3, 3), np.uint8))  # keep off the features' shoulders
-        # zero outside the image: a normalized convolution uses only the data there is
-        num = cv2.GaussianBlur(r * quiet, (0, 0), s_nc, borderType=cv2.BORDER_CONSTANT)
-        den = cv2.GaussianBlur(quiet, (0, 0), s_nc, borderType=cv2.BORDER_CONSTANT)
-        base = base + np.where(den > 0.05, num / np.maximum(den, 1e-6), 0.0).astype(np.float32)
+        base = base + _normalized_blur(r, quiet, s_nc)
     return base
 
 

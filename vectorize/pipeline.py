@@ -13,6 +13,10 @@ Texture space (``docs/format.md``): the image covers UV ``[0,1]²`` with ``v`` u
 Junctions: a chain that ends on a through chain gets its end point moved onto the through chain's fitted
 curve (its closest point), so the encoder sees the T exactly; chains that end at a junction without a
 through chain share the junction point exactly.
+
+After fitting, paths too short (``min_length``), too faint (below half the mask's low threshold), too wide
+to be strokes, stubs at the border, and paths of the weaker side (grooves or ridges) that hug the stronger
+side's paths or are much fainter than them (``SHOULDER_FRACTION``, ``WEAK_FRACTION``) are dropped.
 """
 
 from __future__ import annotations
@@ -140,7 +144,6 @@ def vectorize_heights(h: np.ndarray, opts: Options | None = None, labels: np.nda
     fitted: list[FittedPath] = []
     junctions: list[np.ndarray] = []
     skel_px: list[np.ndarray] = []
-    chain_pts: list[tuple[int, np.ndarray]] = []
     node_hw: dict[tuple[float, int], float] = {}
     for sign, mask in passes:
         g = skeleton.skeleton_graph(mask, opts.min_length)
@@ -162,7 +165,6 @@ def vectorize_heights(h: np.ndarray, opts: Options | None = None, labels: np.nda
             segs = fit.fit_chain(ch.points, opts.tolerance, ch.closed, max(2, int(round(ch.half_width))))
             if segs:
                 fitted.append(FittedPath(segs, ch, sign))
-                chain_pts.append((len(fitted) - 1, ch.points))
         _snap_junctions(fitted[start:], g)
         t = stage("fit", t)
         for fp in fitted[start:]:
@@ -190,7 +192,7 @@ def vectorize_heights(h: np.ndarray, opts: Options | None = None, labels: np.nda
             ((fp.segs[0].p0, fp.chain.start_node), (fp.segs[-1].p1, fp.chain.end_node))
             if not _is_junction_end(fp, node, junctions)]
     used_j = _used_junctions(fitted, junctions)
-    rms = _fit_rms(fitted, [p for _, p in chain_pts])
+    rms = _fit_rms(fitted)
     skel_rms = _skeleton_rms(fitted, skel_px)
     lines = sum(s.ctrl is None for fp in fitted for s in fp.segs)
     quads = sum(s.ctrl is not None for fp in fitted for s in fp.segs)
@@ -389,24 +391,27 @@ def _used_junctions(paths: list[FittedPath], junctions: list[np.ndarray]) -> lis
     return out
 
 
-def _fit_rms(paths: list[FittedPath], pts: list[np.ndarray]) -> float:
+def _fit_rms(paths: list[FittedPath]) -> float:
+    """RMS distance (px) of the sub-pixel centreline points each path was fitted to, to its curve."""
     sq, n = 0.0, 0
-    for fp, p in zip(paths, pts, strict=False):
+    for fp in paths:
+        p = fp.chain.points
         if len(p):
-            d = fit.distances(fp.segs, p, 0.1)
+            d = fit.distances(fp.segs, p)
             sq += float((d**2).sum())
             n += len(d)
     return float(np.sqrt(sq / n)) if n else 0.0
 
 
 def _skeleton_rms(paths: list[FittedPath], skel: list[np.ndarray]) -> float:
+    """RMS distance (px) of the skeleton's pixel centres to the nearest fitted curve."""
     if not paths or not skel:
         return 0.0
-    allp = np.concatenate([fit.sample(fp.segs, 0.1) for fp in paths])
     from scipy.spatial import cKDTree
 
+    allp = np.concatenate([fit.sample(fp.segs, 0.25) for fp in paths])
     d, _ = cKDTree(allp).query(np.concatenate(skel))
-    return float(np.sqrt(np.mean(d**2)))
+    return float(np.sqrt(np.mean(np.maximum(d - 0.125, 0.0) ** 2)))
 
 
 def _uv(p: np.ndarray, w: int, h: int) -> list[float]:

@@ -187,7 +187,7 @@ Trace trace_detail(vec2 uv0, float h0, vec3 dir, float kappa_dir) {
                             t_hit = BIG;
                             break;
                         }
-                        bool settled = abs(t2 - t_hit) < 1e-6;
+                        bool settled = abs(t2 - t_hit) < 1e-5;
                         t_hit = t2;
                         info = info2;
                         if (settled) break;
@@ -217,8 +217,9 @@ vec3 to_texture(vec3 w, vec3 t, vec3 b, vec3 n, vec3 scale) {
     return vec3(dot(w, t) / scale.x, dot(w, b) / scale.y, dot(w, n) / scale.z);
 }
 
-DetailHit detail_shade(vec2 uv, vec3 p, vec3 t, vec3 b, vec3 n, vec3 view, vec3 l, vec2 uv_scale,
-                       vec2 curvature) {
+// One point sample: the visible point along the view ray through the mesh point p (uv), shaded.
+DetailHit detail_sample(vec2 uv, vec3 p, vec3 t, vec3 b, vec3 n, vec3 view, vec3 l, vec2 uv_scale,
+                        vec2 curvature) {
     DetailHit hit;
     hit.discard_fragment = false;
     vec3 scale = vec3(uv_scale, sqrt(uv_scale.x * uv_scale.y));
@@ -276,5 +277,31 @@ DetailHit detail_shade(vec2 uv, vec3 p, vec3 t, vec3 b, vec3 n, vec3 view, vec3 
     hit.world = p + t * (duv.x * scale.x) + b * (duv.y * scale.y) + n * ((tr.pos.z - u_h_top) * scale.z);
     hit.world_normal = nw;
     hit.texture_normal = nt;
+    return hit;
+}
+
+// The fragment's colour and AOVs. duv = (dFdx(uv), dFdy(uv)), dpdx / dpdy the screen derivatives of the
+// mesh point (taken in uniform control flow by the caller).
+DetailHit detail_shade(vec2 uv, vec3 p, vec3 t, vec3 b, vec3 n, vec3 view, vec3 l, vec2 uv_scale,
+                       vec2 curvature, vec4 duv, vec3 dpdx, vec3 dpdy) {
+    DetailHit hit = detail_sample(uv, p, t, b, n, view, l, uv_scale, curvature);
+#if VARIANT_AA
+    // section 5.7's supersampling: four samples halfway between the pixel centre and its corners, box
+    // filter (the AOVs stay those of the centre). Region sampling of isolated features is not done: every
+    // cell is supersampled.
+    vec3 acc = vec3(0.0);
+    int used = 0;
+    for (int k = 0; k < 4; ++k) {
+        vec2 o = vec2((k & 1) == 0 ? -0.25 : 0.25, (k & 2) == 0 ? -0.25 : 0.25);
+        vec2 uv_s = uv + o.x * duv.xy + o.y * duv.zw;
+        vec3 p_s = p + o.x * dpdx + o.y * dpdy;
+        DetailHit s = detail_sample(uv_s, p_s, t, b, n, normalize(u_eye - p_s), l, uv_scale, curvature);
+        if (!s.discard_fragment) {
+            acc += s.color;
+            ++used;
+        }
+    }
+    if (used > 0) hit.color = acc / float(used);
+#endif
     return hit;
 }

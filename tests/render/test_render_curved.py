@@ -29,6 +29,7 @@ def _cache(tmp_path_factory, monkeypatch):
 
 
 @pytest.mark.parametrize("model,view", [("cylinder", (20.0, 10.0, 2.5)), ("sphere", (200.0, 20.0, 2.5)),
+                                        ("sphere", (0.0, 89.0, 2.5)), ("cylinder", (0.0, 90.0, 2.5)),
                                         ("blob_nouv", (30.0, 30.0, 2.5))])
 def test_curved_meshes_render_their_detail(ctx, model, view):
     frame, defines = _render(ctx, model, view)

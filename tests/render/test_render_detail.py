@@ -14,7 +14,7 @@ from path_detail.encode.encoder import encode_scene
 from path_detail.encode.paths import parse_scene
 from path_detail.encode.solid import Solid
 from path_detail.render.camera import direction, orbit_camera
-from path_detail.render.detail import _as_detail
+from path_detail.render.detail import as_detail
 from path_detail.render.mesh import load_mesh
 from path_detail.render.renderer import Renderer, RenderOptions
 
@@ -83,7 +83,7 @@ def plane():
 def _encode(paths):
     scene = parse_scene(scene_doc(paths, profiles=PROFILES)).scene
     res = encode_scene(scene)
-    return res, _as_detail(res.encoded, "test")
+    return res, as_detail(res.encoded, "test")
 
 
 def _camera(plane, focus, view, size=40):
@@ -211,7 +211,7 @@ def test_materials_and_blinn_phong_per_feature(ctx, plane):
     base = {"diffuse": [0.2, 0.5, 0.3], "specular": [0.05, 0.05, 0.05], "shininess": 12}
     scene = parse_scene(scene_doc(paths, profiles=PROFILES, materials=mats, base_material=base)).scene
     res = encode_scene(scene)
-    detail = _as_detail(res.encoded, "test")
+    detail = as_detail(res.encoded, "test")
     cam = _camera(plane, (0.5, 0.5), (15.0, 60.0, 1.2), size=40)
     light = (40.0, 55.0)
     options = RenderOptions(shadows=False)

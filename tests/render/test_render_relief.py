@@ -4,12 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from helpers import SAMPLES, line_path, scene_doc
 
 from path_detail.encode.encoder import encode_scene
 from path_detail.encode.paths import parse_scene
 from path_detail.render.camera import orbit_camera
-from path_detail.render.detail import _as_detail
+from path_detail.render.detail import as_detail
 from path_detail.render.mesh import Material, load_mesh
 from path_detail.render.program import ShaderError
 from path_detail.render.relief import (
@@ -22,6 +21,8 @@ from path_detail.render.relief import (
     relief_maps,
 )
 from path_detail.render.renderer import Renderer
+
+from helpers import SAMPLES, line_path, scene_doc
 
 WIDE_U = {"u": {"points": [[-0.12, 0.0], [-0.1, -0.02], [0.1, -0.02], [0.12, 0.0]]}}
 
@@ -94,7 +95,7 @@ def test_wide_groove_from_above_agrees_with_the_path_shader(ctx, plane):
     size = (48, 48)
     sc = _groove_scene()
     maps = relief_maps(sc, 128, supersample=2, cache=False)
-    detail = _as_detail(encode_scene(sc).encoded, "groove")
+    detail = as_detail(encode_scene(sc).encoded, "groove")
     cam = orbit_camera(plane.centre, plane.radius, (0.0, 90.0, 1.2), 35.0, size)
     light = (0.0, 90.0)  # from above: no shadows, so only the geometry and the shading are compared
     rel = ReliefRenderer(plane, size, maps)

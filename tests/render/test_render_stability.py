@@ -13,7 +13,7 @@ from test_render_detail import PROFILES, SAMPLES, _camera, quad_path
 from path_detail.encode.encoder import encode_scene
 from path_detail.encode.paths import parse_scene
 from path_detail.encode.solid import Solid
-from path_detail.render.detail import _as_detail
+from path_detail.render.detail import as_detail
 from path_detail.render.mesh import load_mesh
 from path_detail.render.renderer import Renderer, RenderOptions
 
@@ -35,7 +35,7 @@ def plane():
 def _detail(paths, grid=None):
     scene = parse_scene(scene_doc(paths, profiles=EXTRA)).scene
     res = encode_scene(scene, grid=grid)
-    return res, _as_detail(res.encoded, "test")
+    return res, as_detail(res.encoded, "test")
 
 
 def _frame(ctx, plane, detail, cam, **kw):

@@ -127,12 +127,19 @@ def test_table(capsys) -> None:
     with capsys.disabled():
         print()
         print(f"{'case':22s} {'chamf':>6s} {'haus':>6s} {'J r/p':>9s} {'E r/p':>9s} {'seg':>7s} {'truth':>7s} "
-              f"{'w err':>6s} {'d err':>6s} | {'base ch':>7s} {'base hd':>7s} {'base seg':>8s}")
+              f"{'w max':>6s} {'d max':>6s} {'w med':>6s} {'d med':>6s} | "
+              f"{'base ch':>7s} {'base hd':>7s} {'base seg':>8s}")
         for m in _results.values():
             b = m["baseline"]
             print(f"{m['case']:22s} {m['chamfer_px']:6.3f} {m['hausdorff_px']:6.2f} "
                   f"{m['junction_recall']:4.2f}/{m['junction_precision']:4.2f} "
                   f"{m['end_recall']:4.2f}/{m['end_precision']:4.2f} "
                   f"{m['lines']:3d}/{m['quadratics']:<3d} {m['lines_truth']:3d}/{m['quadratics_truth']:<3d} "
-                  f"{m['width_error_max']:6.3f} {m['depth_error_max']:6.3f} | {b['chamfer_px']:7.3f} "
+                  f"{m['width_error_max']:6.3f} {m['depth_error_max']:6.3f} {m['width_error_median']:6.3f} "
+                  f"{m['depth_error_median']:6.3f} | {b['chamfer_px']:7.3f} "
                   f"{b['hausdorff_px']:7.2f} {b['segments']:8d}")
+        tot = {k: sum(m[k] for m in _results.values()) for k in ("junctions_truth", "junctions_matched",
+               "junctions_found", "ends_truth", "ends_matched", "ends_found")}
+        print(f"suite: junctions recall {tot['junctions_matched']}/{tot['junctions_truth']}, precision "
+              f"{tot['junctions_matched']}/{tot['junctions_found']}; ends recall {tot['ends_matched']}/"
+              f"{tot['ends_truth']}, precision {tot['ends_matched']}/{tot['ends_found']}")

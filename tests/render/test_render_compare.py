@@ -1,0 +1,120 @@
+"""Comparisons, turntables and the geometry baseline on tiny scenes (a few frames at 32²–64²)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from path_detail.encode.encoder import encode_scene
+from path_detail.encode.paths import parse_scene
+from path_detail.render.camera import orbit_camera
+from path_detail.render.compare import (
+    InputError,
+    MethodSet,
+    MethodSpec,
+    compare,
+    comparison_report,
+    composite_size,
+    parse_method,
+    parse_methods,
+    write_comparison,
+)
+from path_detail.render.detail import as_detail
+from path_detail.render.image import read_image
+from path_detail.render.mesh import load_mesh
+from path_detail.render.turntable import count_frames, output_kind, turntable
+
+from helpers import SAMPLES, line_path, scene_doc
+
+
+@pytest.fixture(scope="module")
+def methods(ctx):
+    doc = scene_doc([line_path((0.0, 0.3), (1.0, 0.7)), line_path((0.2, 0.0), (0.6, 1.0))])
+    scene = parse_scene(doc).scene
+    mesh = load_mesh(SAMPLES / "plane.obj")
+    ms = MethodSet(mesh, scene, as_detail(encode_scene(scene).encoded, "x"), (48, 48), map_cache=False)
+    yield ms
+    ms.release()
+
+
+def test_parse_method():
+    assert parse_method("path") == MethodSpec("path")
+    assert parse_method("ss16") == MethodSpec("path", samples=16)
+    assert parse_method("aa") == MethodSpec("path", aa=True)
+    assert parse_method("relief") == MethodSpec("relief", resolution=512)
+    assert parse_method("relief1024-fsaa") == MethodSpec("relief", resolution=1024, fsaa=True)
+    assert parse_method("geometry") == MethodSpec("geometry", resolution=256)
+    assert [s.kind for s in parse_methods("relief, geometry64")] == ["relief", "geometry"]
+    assert parse_method("relief64-fsaa").name == "relief 64² 4x FSAA"
+    for bad in ("reliefx", "ss0", "geometry1", "phong"):
+        with pytest.raises(InputError):
+            parse_method(bad)
+
+
+def test_comparison_image_has_the_layout_size(methods, tmp_path):
+    cam = orbit_camera(methods.mesh.centre, methods.mesh.radius, (30.0, 40.0, 1.5), 35.0, methods.size)
+    comp = compare(methods, ["path", "ss4", "relief64", "relief64-fsaa", "aa"], cam, (60.0, 50.0),
+                   reference_samples=4, frames=1, warmup=0)
+    names = [r.name for r in comp.results]
+    assert names[:4] == ["path (1 spp)", "path 4 spp", "relief 64²", "relief 64² 4x FSAA"]
+    if not methods.aa_available:  # said plainly, not silently dropped
+        assert any("antialiasing" in s for s in comp.skipped)
+    for r in comp.results:
+        assert r.ms is not None and r.ms > 0
+        assert 0.0 <= r.flip < 1.0
+        assert r.texture_bytes > 0
+    assert comp.results[2].texture_bytes > comp.results[0].texture_bytes
+    out = tmp_path / "cmp.png"
+    w, h = write_comparison(out, comp)
+    assert (w, h) == composite_size(1 + len(comp.results), 48, 48)
+    img, _ = read_image(out)
+    assert img.shape == (h, w, 3)
+    rep = comparison_report(comp)
+    assert rep["methods"][0]["flip"] == comp.results[0].flip
+
+
+@pytest.mark.parametrize("name", ["spin.mp4", "spin.gif", "frames/"])
+def test_turntable_writes_the_frames(methods, tmp_path, name):
+    out = str(tmp_path / name)
+    info = turntable(methods, out, frames=3, elevation=35.0, show_progress=False)
+    assert info.frames == 3 and info.size == (48, 48)
+    assert count_frames(out) == 3
+    assert info.ms["path (1 spp)"] > 0
+    if output_kind(out) == "frames":
+        img, _ = read_image(tmp_path / "frames" / "frame_0002.png")
+        assert img.shape == (48, 48, 3)
+
+
+def test_turntable_with_compare_is_side_by_side(methods, tmp_path):
+    out = tmp_path / "cmp.gif"
+    info = turntable(methods, out, frames=2, compare=["relief64"], show_progress=False)
+    assert info.size[0] == 2 * 48 and info.size[1] > 48  # a label strip above the panels
+    assert info.methods == ["path (1 spp)", "relief 64²"]
+    assert count_frames(out) == 2
+
+
+def test_turntable_rejects_unknown_outputs(methods, tmp_path):
+    from path_detail.render.turntable import InputError as TurntableError
+
+    with pytest.raises(TurntableError):
+        output_kind(tmp_path / "spin.avi")
+    with pytest.raises(TurntableError):
+        turntable(methods, tmp_path / "x.gif", frames=0, show_progress=False)
+
+
+def test_geometry_baseline_renders_in_its_own_process(methods):
+    from path_detail.render.geometry_baseline import GeometryUnavailable, displaced_mesh, render_geometry
+
+    maps = methods.maps(64)
+    points, faces, colours = displaced_mesh(methods.mesh, maps, 32)
+    assert len(faces) >= 2 * 32 * 32 and colours.shape == points.shape
+    assert points[:, 1].min() < -1e-3  # displaced below the plane (y up) where the grooves are
+    cam = orbit_camera(methods.mesh.centre, methods.mesh.radius, (30.0, 40.0, 1.5), 35.0, (32, 32))
+    try:
+        g = render_geometry(methods.mesh, maps, cam, (60.0, 50.0), 32, frames=1, warmup=0)
+    except GeometryUnavailable as exc:  # a machine without off-screen VTK: one clear line
+        assert "VTK" in str(exc) and "\n" not in str(exc)
+        pytest.skip(str(exc))
+    assert g.color.shape == (32, 32, 3) and np.isfinite(g.color).all()
+    assert g.triangles == len(faces) and g.nbytes > 0 and g.ms >= 0
+    assert g.color.std() > 0.01  # not a blank frame

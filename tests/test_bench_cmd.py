@@ -1,0 +1,52 @@
+"""``path-detail bench``: a seconds-long run on one scene writes the report, the JSON and the plots."""
+
+from __future__ import annotations
+
+import json
+
+from typer.testing import CliRunner
+
+from path_detail.cli.main import app
+from path_detail.render.bench_suite import BenchConfig, pareto
+
+from helpers import SAMPLES
+
+
+def test_pareto_front():
+    pts = [(1.0, 0.5), (2.0, 0.2), (3.0, 0.3), (0.5, 0.9), (4.0, 0.1)]
+    assert pareto(pts) == [3, 0, 1, 4]
+
+
+def test_quick_stays_small():
+    q = BenchConfig.quick()
+    assert max(q.resolutions) <= 512 and q.size <= 256 and q.geometry is None
+
+
+def test_bench_runs_on_one_scene(tmp_path, monkeypatch):
+    monkeypatch.setenv("PATH_DETAIL_CACHE", str(tmp_path / "cache"))
+    out = tmp_path / "bench"
+    rep = tmp_path / "r.json"
+    res = CliRunner().invoke(app, ["bench", str(SAMPLES / "bricks.paths.json"), "--tiny", "-o", str(out),
+                                   "--report", str(rep)])
+    assert res.exit_code == 0, res.output
+    for name in ("bench.md", "bench.json", "memory.png", "grid-sweep.png", "accuracy-bricks.png"):
+        assert (out / name).is_file(), name
+    data = json.loads((out / "bench.json").read_text())
+    assert data["gl_renderer"] and data["scenes"][0]["name"] == "bricks"
+    methods = {a["method"] for a in data["accuracy"]}
+    assert {"path (1 spp)", "relief 64²", "relief 64² 4x FSAA"} <= methods
+    assert all(a["ms"] > 0 and 0 <= a["flip"] < 1 for a in data["accuracy"])
+    assert {r["grid"] for r in data["grid_sweep"]} == {8, 32}
+    assert data["variants"][0]["generic_ms"] > 0
+    memory = [t for t in data["targets"] if t["target"].startswith("memory")]
+    assert memory and memory[0]["met"] is True
+    md = (out / "bench.md").read_text()
+    assert "GL renderer" in md and "## Targets" in md
+    assert json.loads(rep.read_text())["targets"] == data["targets"]
+    assert list((tmp_path / "cache" / "relief").glob("*.npz"))  # the maps were cached
+
+
+def test_bench_missing_scene_is_one_line(tmp_path):
+    res = CliRunner().invoke(app, ["bench", str(tmp_path / "nope.paths.json"), "--tiny", "-o", str(tmp_path)])
+    assert res.exit_code == 2
+    assert "no such scene file" in res.output
