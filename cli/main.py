@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import typer
 
-from . import bench_cmd, encode_cmd, render_cmd, vectorize_cmd
+from . import bench_cmd, demo_cmd, encode_cmd, render_cmd, vectorize_cmd
 
 app = typer.Typer(
     add_completion=False,
@@ -29,7 +29,7 @@ def _root() -> None:
     """Path-based surface detail: vectorize, encode, render (Bosch & Patow)."""
 
 
-for _module in (encode_cmd, render_cmd, vectorize_cmd, bench_cmd):
+for _module in (encode_cmd, render_cmd, vectorize_cmd, bench_cmd, demo_cmd):
     _module.register(app)
 
 

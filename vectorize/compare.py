@@ -116,9 +116,11 @@ def evaluate(case, result, spacing: float = 0.25) -> dict:
         d = hh[np.argmax(np.abs(hh))]
         width_err.append(abs(w - 2 * thw) / (2 * thw))
         depth_err.append(abs(d - tdep) / abs(tdep))
+    to_found = float(cKDTree(a).query(b)[0].mean()) if len(a) else float("inf")
     return {
         "case": case.name,
         "chamfer_px": chamfer(a, b),
+        "truth_to_found_px": to_found,
         "hausdorff_px": hausdorff(a, b, case.junctions or None, 2 * hw + 2),
         "junction_recall": jr, "junction_precision": jp, "junction_error_px": je,
         "end_recall": er, "end_precision": ep, "end_error_px": ee,

@@ -221,16 +221,39 @@ def _pca(q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return c, vt[0]
 
 
+def _start_at_corner(p: np.ndarray, k: int) -> np.ndarray:
+    """A closed loop ``p (n, 2)`` (without its repeated start) rotated to start at its sharpest corner,
+    placed at the intersection of the two sides' tangent lines, and closed; unchanged (closed) when it has
+    no corner."""
+    n = len(p)
+    if n < 8 * k:
+        return np.concatenate([p, p[:1]])
+    ext = np.concatenate([p[-4 * k :], p, p[: 4 * k]])
+    cs = [i - 4 * k for i in corners(ext, k) if 4 * k <= i < 4 * k + n]
+    if not cs:
+        return np.concatenate([p, p[:1]])
+    a = ext[np.array(cs) + 4 * k - k] - ext[np.array(cs) + 4 * k - 2 * k]
+    b = ext[np.array(cs) + 4 * k + 2 * k] - ext[np.array(cs) + 4 * k + k]
+    turn = np.abs(np.arctan2(a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0], np.einsum("ij,ij->i", a, b)))
+    i = cs[int(np.argmax(turn))]
+    q = np.roll(p, -i, axis=0)
+    ring = np.concatenate([q[-4 * k :], q[: 4 * k + 1]])
+    cp = _corner_point(ring, 4 * k, k)
+    h = max(1, k // 2)
+    body = q[h + 1 : n - h]
+    return np.concatenate([cp[None], body, cp[None]])
+
+
 def fit_chain(points: np.ndarray, tol: float = 0.5, closed: bool = False, corner_window: int = 3) -> list[Seg]:
     """Segments through ``points (n, 2)`` px: starts at ``points[0]``, ends at ``points[-1]`` (closed: back
     at the start), within ``tol`` px of every point, split at corners."""
     p = np.asarray(points, dtype=float)
-    if closed and np.linalg.norm(p[0] - p[-1]) > 1e-9:
-        p = np.concatenate([p, p[:1]])
-    if len(p) < 2:
-        return []
     k = max(2, int(corner_window))
     h = max(1, k // 2)
+    if closed:
+        p = _start_at_corner(p[:-1] if np.linalg.norm(p[0] - p[-1]) <= 1e-9 else p, k)
+    if len(p) < 2:
+        return []
     pieces, prev_i, prev_cp = [], 0, p[0]
     for i in corners(p, k):
         if i - prev_i <= 2 * h or len(p) - 1 - i <= 2 * h:

@@ -72,6 +72,14 @@ def test_every_touched_cell_lists_the_element_and_no_far_cell_does(case):
         must = {c for c, dd in zip(cells, d, strict=True) if dd + step / 2 < r - 1e-7}
         far = {c for c, dd in zip(cells, d, strict=True) if dd - step / 2 > r + 0.05 * cell_size + 1e-6}
         assert must <= got, f"element {e} missing from cells {sorted(must - got)[:5]}"
+        # a relation (T junction, cap) lists its elements within its reach of the joint too (docs/format.md)
+        for rel in els.relations:
+            if e in (rel.a, rel.b):
+                reach = max(rel.reach, els.extent[rel.a], els.extent[rel.b]) + margin * cell_size
+                jx = np.maximum(np.maximum(x0 - rel.at[0], 0), rel.at[0] - (x0 + cell_size))
+                jy = np.maximum(np.maximum(y0 - rel.at[1], 0), rel.at[1] - (y0 + cell_size))
+                near_joint = np.hypot(jx, jy) <= reach + 1e-6
+                far -= {c for c, ok in zip(cells, near_joint, strict=True) if ok}
         assert not (got & far), f"element {e} listed in far cells {sorted(got & far)[:5]}"
 
 
