@@ -77,6 +77,15 @@ def render(
     with Timer() as t_load:
         mesh = load_mesh(model)
         source = None if no_detail else (detail or find_sidecar(model))
+        from_material = None
+        if source is None and not no_detail:
+            from .material_detail import find_displacement, vectorized_detail
+
+            ref = find_displacement(model)
+            if ref is not None:
+                source, reused = vectorized_detail(model, ref)
+                from_material = (f"{ref.where}: {ref.keyword} {ref.path.name} "
+                                 f"(vectorized{', cached' if reused else ''} → {source.name})")
         scene = load_detail(source) if source is not None else None
     camera = cam.orbit_camera(mesh.centre, mesh.radius, view_t, fov, (width, height))
     options = RenderOptions(shadows=not no_shadows, generic=generic, aa=aa, curved=False if flat else None)
@@ -99,6 +108,8 @@ def render(
     detail_text = "none (base surface)"
     if scene is not None:
         detail_text = scene.source if scene.encoded_from is None else f"{scene.encoded_from} (encoded, cached)"
+    if from_material is not None:
+        detail_text = from_material
     uv_text = "from the file" if mesh.uv_source == "file" else f"xatlas, {mesh.charts} charts"
     defines = renderer.defines
     table = Table(show_header=False, box=None, pad_edge=False)
@@ -119,6 +130,7 @@ def render(
         "charts": mesh.charts,
         "detail": None if scene is None else scene.source,
         "encoded_from": None if scene is None else scene.encoded_from,
+        "detail_from_material": from_material,
         "output": str(output),
         "aovs": aovs,
         "width": width,
