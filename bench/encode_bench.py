@@ -26,7 +26,7 @@ from path_detail.encode.paths import parse_scene
 WIDTHS = (0.5, 0.75, 1.0, 1.25, 1.5, 2.0)  # engravings use a few tool widths
 
 
-def random_scene(n_elements: int, seed: int = 1) -> dict:
+def random_scene(n_elements: int, seed: int = 1, feature_scale: float = 1.0) -> dict:
     rng = np.random.default_rng(seed)
     paths = []
     count = 0
@@ -37,7 +37,7 @@ def random_scene(n_elements: int, seed: int = 1) -> dict:
         segs = []
         for _ in range(k):
             heading += rng.normal(0, 0.6)
-            step = rng.uniform(0.005, 0.03)
+            step = rng.uniform(0.005, 0.03) * feature_scale
             q = np.clip(p + step * np.array([np.cos(heading), np.sin(heading)]), 0.0, 1.0)
             if rng.random() < 0.4:
                 c = 0.5 * (p + q) + rng.normal(0, step * 0.3, 2)
@@ -53,13 +53,14 @@ def random_scene(n_elements: int, seed: int = 1) -> dict:
     out = []
     for path in paths:
         first = np.array(path["segments"][0]["to"])
-        start = np.clip(first - rng.uniform(0.005, 0.02, 2), 0.0, 1.0)
+        start = np.clip(first - rng.uniform(0.005, 0.02, 2) * feature_scale, 0.0, 1.0)
         if np.hypot(*(start - first)) < 1e-6:
             start = first + 0.001
         path["start"] = start.round(6).tolist()
         out.append(path)
     return {"format": "path-detail/paths", "version": 1,
-            "profiles": {"v": {"points": [[-0.0015, 0.0], [0.0, -0.001], [0.0015, 0.0]]}},
+            "profiles": {"v": {"points": [[-0.0015 * feature_scale, 0.0], [0.0, -0.001 * feature_scale],
+                                          [0.0015 * feature_scale, 0.0]]}},
             "paths": out}
 
 
@@ -95,6 +96,18 @@ def main() -> None:
                          "us_per_element": 1e6 * sec / rep["elements"]})
             print(f"{n:>7} elements  grid {g:>4}²  {sec:7.3f} s  ({rows[-1]['us_per_element']:.1f} µs/element, "
                   f"{rep['kb']:.0f} KB)", flush=True)
+    # constant density: features shrink and the grid grows with the element count, so each cell holds
+    # the same amount of detail; this is the series that shows the cost is linear in elements
+    dense = []
+    for n in counts:
+        f = (10_000 / n) ** 0.5
+        g = int(round(256 / f))
+        sec, rep = time_encode(random_scene(n, feature_scale=f), g, repeats)
+        dense.append({"elements": rep["elements"], "grid": g, "seconds": sec,
+                      "us_per_element": 1e6 * sec / rep["elements"], "cells_nonempty": rep["cells_nonempty"],
+                      "kb": rep["kb"]})
+        print(f"constant density: {rep['elements']:>7} elements  grid {g:>4}²  {sec:7.3f} s  "
+              f"({dense[-1]['us_per_element']:.1f} µs/element)", flush=True)
     cpu = platform.processor() or platform.machine()
     header = (f"Encoder benchmark — {platform.node()} ({cpu}, {os.cpu_count()} cores, "
               f"OMP_NUM_THREADS={os.environ.get('OMP_NUM_THREADS', 'unset')}), median of {repeats}")
@@ -103,13 +116,26 @@ def main() -> None:
     for r in rows:
         md.append(f"| {r['elements']} | {r['grid']}² | {r['seconds']:.3f} | {r['us_per_element']:.1f} | "
                   f"{r['cells_nonempty']} | {r['kb']:.0f} |")
+    md += ["", "Constant density (features shrink as 1/√n, the grid grows as √n, so cells hold the same detail):",
+           "", "| elements | grid | seconds | µs / element | non-empty cells | KB |", "|---:|---:|---:|---:|---:|---:|"]
+    for r in dense:
+        md.append(f"| {r['elements']} | {r['grid']}² | {r['seconds']:.3f} | {r['us_per_element']:.1f} | "
+                  f"{r['cells_nonempty']} | {r['kb']:.0f} |")
+    if len(dense) >= 2:
+        growth = dense[-1]["us_per_element"] / dense[0]["us_per_element"]
+        span = dense[-1]["elements"] / dense[0]["elements"]
+        md += ["", f"On one tile of fixed size (first table) more elements also mean longer lists and more crossings "
+                   f"per cell, so the time per element grows with density. At constant density the time per element "
+                   f"changes {growth:.2f}× over a {span:.0f}× range of element counts "
+                   f"({'close to linear' if growth < 2 else 'NOT linear'})."]
     target = next((r for r in rows if r["elements_requested"] == 10_000 and r["grid"] == 256), None)
     if target:
         verdict = "met" if target["seconds"] < 1.0 else "MISSED"
         md += ["", f"Target (10k elements on 256² in under 1 s on one core): **{verdict}** "
                    f"({target['seconds']:.3f} s)."]
     (out / "encode.md").write_text("\n".join(md) + "\n")
-    (out / "encode.json").write_text(json.dumps({"header": header, "rows": rows}, indent=2) + "\n")
+    (out / "encode.json").write_text(json.dumps({"header": header, "rows": rows, "constant_density": dense},
+                                                indent=2) + "\n")
     print("\n".join(md))
 
 

@@ -28,8 +28,8 @@ SAMPLES = Path(__file__).resolve().parents[1] / "samples"
 @handles_errors
 def demo(
     output: Path = typer.Option(Path("out"), "-o", "--output", help="Folder for everything the demo writes."),
-    size: int = typer.Option(384, "--size", min=32, max=2048, help="Still image size (square)."),
-    frames: int = typer.Option(24, "--frames", min=1, max=360, help="Turntable frames."),
+    size: int = typer.Option(320, "--size", min=32, max=2048, help="Still image size (square)."),
+    frames: int = typer.Option(16, "--frames", min=1, max=360, help="Turntable frames."),
     report: Path | None = typer.Option(None, "--report", help="Write the figures as JSON."),
 ) -> None:
     """Vectorize, encode and render the bundled ornament: a still, a turntable and a relief comparison."""
@@ -94,7 +94,7 @@ def demo(
 
     t0 = step(f"turntable of {frames} frames")
     scene = parse_scene(json.loads(paths_json.read_text())).scene
-    small = max(32, size * 2 // 3)
+    small = max(32, size * 3 // 5)
     methods = MethodSet(mesh, scene, detail, (small, small))
     spin = output / "ornament-spin.gif"
     with atomic_output(spin) as tmp:
@@ -105,7 +105,7 @@ def demo(
 
     t0 = step("compare with relief mapping")
     cam_c = cam.orbit_camera(mesh.centre, mesh.radius, (25.0, 35.0, 1.2), 35.0, (small, small))
-    comp = compare(methods, ["path", "relief512"], cam_c, light, reference_samples=16, frames=3, warmup=1)
+    comp = compare(methods, ["path", "relief256"], cam_c, light, reference_samples=16, frames=3, warmup=1)
     cmp_png = output / "ornament-compare.png"
     with atomic_output(cmp_png) as tmp:
         write_comparison(tmp, comp, format_suffix=".png")

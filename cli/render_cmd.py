@@ -56,6 +56,9 @@ def render(
     aov: Annotated[str | None, typer.Option("--aov", help="Extra EXR buffers: depth,normal,feature.")] = None,
     frames: Annotated[int, typer.Option("--frames", min=1, help="Timed frames (median reported).")] = 5,
     warmup: Annotated[int, typer.Option("--warmup", min=0, help="Untimed frames before timing.")] = 2,
+    compare: Annotated[str | None, typer.Option("--compare", help="Side by side with baselines, e.g. "
+                                                 "ss4,relief1024,relief1024-fsaa (see render/compare.py); "
+                                                 "-o gets the labelled composite.")] = None,
     report: Annotated[Path | None, typer.Option("--report", help="Write a JSON report here.")] = None,
 ) -> None:
     """Render MODEL with its path-based surface detail into an image."""
@@ -88,6 +91,10 @@ def render(
                                  f"(vectorized{', cached' if reused else ''} → {source.name})")
         scene = load_detail(source) if source is not None else None
     camera = cam.orbit_camera(mesh.centre, mesh.radius, view_t, fov, (width, height))
+    if compare:
+        _compare(mesh, source, scene, compare, camera, light_t, (width, height), output, report,
+                 shadows=not no_shadows, generic=generic, frames=frames, warmup=warmup)
+        return
     options = RenderOptions(shadows=not no_shadows, generic=generic, aa=aa, curved=False if flat else None)
     renderer = Renderer(mesh, (width, height), scene, options)
     frame = renderer.render(camera, light_t, samples=samples)
@@ -149,6 +156,44 @@ def render(
         "load_seconds": t_load.seconds,
     })
     renderer.release()
+
+
+def _compare(mesh, source, scene, methods_text, camera, light, size, output, report, *, shadows, generic,
+             frames, warmup) -> None:
+    """``--compare``: the reference, the path shader and the named baselines in one labelled image."""
+    from path_detail.render.compare import MethodSet, comparison_report, parse_methods, write_comparison
+    from path_detail.render.compare import compare as run_compare
+
+    if scene is None:
+        raise UsageError("--compare needs detail (a sidecar or --detail)")
+    specs = parse_methods(methods_text)
+    paths_scene = None
+    if source is not None and not str(source).lower().endswith(".exr"):
+        from path_detail.encode.encoder import load_any
+
+        paths_scene = load_any(source).scene
+    if paths_scene is None and any(sp.kind in ("relief", "geometry") for sp in specs):
+        raise UsageError("--compare relief/geometry rasterize the paths: give the .paths.json / .svg, "
+                         "not an encoded .exr")
+    methods = MethodSet(mesh, paths_scene, scene, size, shadows=shadows, generic=generic)
+    try:
+        comp = run_compare(methods, specs, camera, light, frames=frames, warmup=warmup)
+        with atomic_output(output) as tmp:
+            w, h = write_comparison(tmp, comp, format_suffix=output.suffix)
+    finally:
+        methods.release()
+    table = Table(show_header=True, box=None, pad_edge=False)
+    for col in ("method", "ms/frame", "FLIP", "texture KiB"):
+        table.add_column(col)
+    for r in comp.results:
+        table.add_row(r.name, "–" if r.ms is None else f"{r.ms:.1f}", f"{r.flip:.4f}",
+                      f"{r.texture_bytes / 1024:.1f}" if r.texture_bytes else "–")
+    out.print(table)
+    for line in comp.skipped:
+        out.print(f"skipped: {line}")
+    out.print(f"wrote {output} ({w}×{h}), reference: {comp.reference.name}")
+    write_report(report, {"command": "render", "compare": comparison_report(comp), "output": str(output),
+                          "width": size[0], "height": size[1], "frames": frames})
 
 
 def register(app: typer.Typer) -> None:

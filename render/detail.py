@@ -126,6 +126,10 @@ def variant_defines(
                 CONFIG_MAX_HITS=max_hits,
                 CONFIG_MAX_LIST=max_list,
             )
+    if detail is not None:
+        # a ray crosses at most N + M cells (plus corners); the walk's safety bound follows the grid
+        m, n = detail.grid.shape[:2]
+        defines["CONFIG_MAX_STEPS"] = 2 * (n + m) + 8
     defines.update(VARIANT_AA=int(aa), VARIANT_SHADOWS=int(shadows), VARIANT_CURVED=int(curved))
     return defines
 

@@ -129,6 +129,8 @@ class Renderer:
         self._set("u_base_shininess", float(m.shininess))
         if self.detail is not None:
             self.detail.set_uniforms(self._set)
+            # the facet loops' bound as a uniform (a constant one gets unrolled, slower on llvmpipe)
+            self._set("u_point_limit", int(self.defines.get("CONFIG_MAX_HITS", 16)) - 1)
 
     # -- drawing -----------------------------------------------------------------------------------
 

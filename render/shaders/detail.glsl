@@ -209,6 +209,11 @@ Trace trace_detail(vec2 uv0, float h0, vec3 dir, float kappa_dir) {
         if (tmax.x < tmax.y) { cell.x += step.x; tmax.x += tdelta.x; }
         else { cell.y += step.y; tmax.y += tdelta.y; }
     }
+    // the step bound ran out (never on a grid the bound was sized for): take the base plane
+    float tb = abs(dir.z) > 1e-20 ? max(-h0 / dir.z, t_in) : t_in;
+    tr.found = true;
+    tr.t = tb;
+    tr.pos = vec3(uv0 + tb * dir.xy, 0.0);
     return tr;
 }
 

@@ -2,12 +2,18 @@
 // priorities of section 5.4 as docs/geometry.md defines them) and the special CSG of section 5.3:
 // solid = (Base U Additions) \ Subtractions, first entry point along the ray.
 
-#define HITS (CONFIG_MAX_HITS + 2)
+// Array sizes: the scene's maximum, but at least ARRAY_FLOOR. Mesa lowers dynamically indexed *small*
+// local arrays to chains of selects, which made the specialized variant (smaller arrays) 1.6x slower
+// than the generic one on llvmpipe; loops are bounded by the actual counts either way.
+#define ARRAY_FLOOR 16
+#define HITS ((CONFIG_MAX_HITS > ARRAY_FLOOR ? CONFIG_MAX_HITS : ARRAY_FLOOR) + 2)
 #if HAS_CSG
 #define SEGS (CONFIG_MAX_LIST * HITS + 2)
 #else
 #define SEGS (HITS + 2)
 #endif
+
+uniform int u_point_limit;  // CONFIG_MAX_HITS - 1
 
 // Membership is tested this far (texture units) after a candidate entry point; subtractions are
 // extended by as much before their start, so rounding never opens a gap between two abutting pieces.
@@ -71,7 +77,9 @@ void element_intervals(int slot, Element e, int rec, Frame f, Ray r) {
     float t_base = abs(r.hB) > 1e-20 ? -r.hA / r.hB : BIG;
     vec4 base_info = vec4(0.0, 0.0, 1.0, float(rec));
 
-    int n = min(int(data_texel(e.profile).x), CONFIG_MAX_HITS - 1);
+    // the bound is a uniform (u_point_limit = CONFIG_MAX_HITS - 1, set by the renderer) rather than the
+    // constant: with a small constant bound the compiler unrolls the facet loops (llvmpipe: 1.6x slower)
+    int n = min(int(data_texel(e.profile).x), u_point_limit);
     float ct[HITS];
     vec2 cn[HITS];
     int nc = 0;
@@ -82,7 +90,7 @@ void element_intervals(int slot, Element e, int rec, Frame f, Ray r) {
         bool closing = i == n - 1;
         vec2 q = closing ? first : sigma * profile_point(e.profile, i + 1);
         float sq = dot(q - P0, nrm);
-        if ((sp >= 0.0) != (sq >= 0.0)) {
+        if ((sp >= 0.0) != (sq >= 0.0) && nc < HITS) {
             vec2 X = p + (q - p) * (sp / (sp - sq));
             float t = closing && t_base < BIG ? t_base : dot(X - P0, D) * inv;
             vec2 ed = q - p;
@@ -119,7 +127,7 @@ void element_intervals(int slot, Element e, int rec, Frame f, Ray r) {
     p = first;
     for (int i = 0; i + 1 < n; ++i) {
         vec2 q = sigma * profile_point(e.profile, i + 1);
-        if ((p.y < 0.0) != (q.y < 0.0)) {
+        if ((p.y < 0.0) != (q.y < 0.0) && no < HITS) {
             float x = p.x + (q.x - p.x) * (-p.y) / (q.y - p.y);
             int j = no;
             while (j > 0 && ox[j - 1] > x) { ox[j] = ox[j - 1]; --j; }

@@ -112,3 +112,18 @@ def test_detail_from_an_encoded_exr_and_a_paths_json(tmp_path, monkeypatch):
     bad.write_bytes(b"not an exr")
     res = _run(SAMPLES / "plane.obj", "--detail", bad, "-o", tmp_path / "x.png")
     assert res.exit_code == 2 and "Traceback" not in res.output
+
+
+def test_compare_writes_a_labelled_composite(tmp_path, monkeypatch):
+    monkeypatch.setenv("PATH_DETAIL_CACHE", str(tmp_path / "cache"))
+    out = tmp_path / "cmp.png"
+    rep = tmp_path / "cmp.json"
+    res = _run(SAMPLES / "plane.obj", "--compare", "ss4,relief64", "--size", "32x32", "--frames", "1",
+               "--warmup", "0", "-o", out, "--report", rep)
+    assert res.exit_code == 0, res.output
+    img, _ = read_image(out)
+    assert img.shape[1] == 3 * 32  # reference + two methods
+    names = [m["name"] for m in json.loads(rep.read_text())["compare"]["methods"]]
+    assert len(names) == 2
+    res = _run(SAMPLES / "plane.obj", "--compare", "nonsense", "-o", tmp_path / "x.png")
+    assert res.exit_code == 2 and "Traceback" not in res.output
