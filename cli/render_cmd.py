@@ -59,9 +59,12 @@ def render(
     compare: Annotated[str | None, typer.Option("--compare", help="Side by side with baselines, e.g. "
                                                  "ss4,relief1024,relief1024-fsaa (see render/compare.py); "
                                                  "-o gets the labelled composite.")] = None,
+    turntable: Annotated[int | None, typer.Option("--turntable", min=1, max=3600,
+                                                  help="An orbit of N frames; -o spin.mp4|spin.gif|frames/.")] = None,
+    elevation: Annotated[float, typer.Option("--elevation", help="Turntable elevation, degrees.")] = 30.0,
     report: Annotated[Path | None, typer.Option("--report", help="Write a JSON report here.")] = None,
 ) -> None:
-    """Render MODEL with its path-based surface detail into an image."""
+    """Render MODEL with its path-based surface detail into an image (or a turntable)."""
     from path_detail.render import camera as cam
     from path_detail.render.detail import find_sidecar, load_detail
     from path_detail.render.image import DISPLAY_SUFFIXES, LINEAR_SUFFIXES
@@ -70,8 +73,8 @@ def render(
     from path_detail.render.renderer import Renderer, RenderOptions
 
     aovs = _aov_list(aov)
-    output = output or Path(f"{model.stem}.png")
-    if output.suffix.lower() not in (*DISPLAY_SUFFIXES, *LINEAR_SUFFIXES):
+    output = output or Path(f"{model.stem}.png" if turntable is None else f"{model.stem}-spin.gif")
+    if turntable is None and output.suffix.lower() not in (*DISPLAY_SUFFIXES, *LINEAR_SUFFIXES):
         raise UsageError(f"-o {output}: unknown image format (use .png, .tif, .jpg or .exr)")
     width, height = cam.parse_size(size)
     view_t = cam.parse_view(view)
@@ -91,6 +94,10 @@ def render(
                                  f"(vectorized{', cached' if reused else ''} → {source.name})")
         scene = load_detail(source) if source is not None else None
     camera = cam.orbit_camera(mesh.centre, mesh.radius, view_t, fov, (width, height))
+    if turntable is not None:
+        _turntable(mesh, source, scene, turntable, elevation, view_t, fov, light_t, (width, height), output,
+                   report, compare, shadows=not no_shadows, generic=generic)
+        return
     if compare:
         _compare(mesh, source, scene, compare, camera, light_t, (width, height), output, report,
                  shadows=not no_shadows, generic=generic, frames=frames, warmup=warmup)
@@ -194,6 +201,40 @@ def _compare(mesh, source, scene, methods_text, camera, light, size, output, rep
     out.print(f"wrote {output} ({w}×{h}), reference: {comp.reference.name}")
     write_report(report, {"command": "render", "compare": comparison_report(comp), "output": str(output),
                           "width": size[0], "height": size[1], "frames": frames})
+
+
+def _turntable(mesh, source, scene, frames, elevation, view, fov, light, size, output, report, compare, *,
+               shadows, generic) -> None:
+    """``--turntable N``: an orbit of N frames (``--compare`` puts the named methods beside each frame)."""
+    from path_detail.render.compare import MethodSet, parse_methods
+    from path_detail.render.turntable import output_kind
+    from path_detail.render.turntable import turntable as run_turntable
+
+    kind = output_kind(output)
+    specs = parse_methods(compare) if compare else []
+    paths_scene = None
+    if specs and any(sp.kind in ("relief", "geometry") for sp in specs):
+        if source is None or str(source).lower().endswith(".exr"):
+            raise UsageError("--compare relief/geometry rasterize the paths: give the .paths.json / .svg")
+        from path_detail.encode.encoder import load_any
+
+        paths_scene = load_any(source).scene
+    methods = MethodSet(mesh, paths_scene, scene, size, shadows=shadows, generic=generic)
+    try:
+        if kind == "frames":
+            info = run_turntable(methods, output, frames=frames, elevation=elevation, distance=view[2],
+                                 start_azimuth=view[0], fov=fov, light=light, compare=specs)
+        else:
+            with atomic_output(output) as tmp:
+                info = run_turntable(methods, output, frames=frames, elevation=elevation, distance=view[2],
+                                     start_azimuth=view[0], fov=fov, light=light, compare=specs, format_path=tmp)
+    finally:
+        methods.release()
+    ms = ", ".join(f"{k} {v:.1f} ms/frame" for k, v in info.ms.items())
+    out.print(f"wrote {output} ({info.kind}, {info.frames} frames of {info.size[0]}×{info.size[1]}; {ms})")
+    write_report(report, {"command": "render", "turntable": info.frames, "kind": info.kind, "output": str(output),
+                          "width": info.size[0], "height": info.size[1], "frames": info.frames,
+                          "ms_per_frame": info.ms, "methods": info.methods, "elevation": elevation})
 
 
 def register(app: typer.Typer) -> None:
