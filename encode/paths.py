@@ -186,6 +186,11 @@ class LoadedScene:
 
 def load_scene(path: str | FsPath) -> LoadedScene:
     """Read and validate a paths.json file. Raises :class:`InputError` (one line) on any problem."""
+    return parse_scene(read_json(path), source=str(path))
+
+
+def read_json(path: str | FsPath) -> Any:
+    """Decode a JSON file strictly (NaN and Infinity rejected). Raises :class:`InputError` (one line)."""
     path = FsPath(path)
     try:
         text = path.read_text(encoding="utf-8")
@@ -197,7 +202,7 @@ def load_scene(path: str | FsPath) -> LoadedScene:
         raise InputError(f"{path}: malformed JSON at line {exc.lineno} column {exc.colno}: {exc.msg}") from None
     except _ConstantError as exc:
         raise InputError(f"{path}: {exc}") from None
-    return parse_scene(doc, source=str(path))
+    return doc
 
 
 class _ConstantError(ValueError):

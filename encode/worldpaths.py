@@ -46,7 +46,6 @@ same call the renderer makes) or from any object with ``positions`` (n, 3), ``fa
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -60,7 +59,19 @@ from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
 from . import tolerances as tol
-from .paths import FORMAT, VERSION, Finite, InputError, LoadedScene, Perturbation, Positive, format_loc, parse_scene
+from .meshfile import file_uv, read_trimesh, xatlas_uv
+from .paths import (
+    FORMAT,
+    VERSION,
+    Finite,
+    InputError,
+    LoadedScene,
+    Perturbation,
+    Positive,
+    format_loc,
+    parse_scene,
+    read_json,
+)
 
 #: a given point may lie at most this fraction of the mesh's bounding-box diagonal from its surface.
 OFF_SURFACE_REL = 0.01
@@ -231,29 +242,14 @@ def _face_scale(positions: np.ndarray, faces: np.ndarray, uvs: np.ndarray) -> np
 
 def load_surface(path: str | Path) -> SurfaceMesh:
     """Load a mesh file as a :class:`SurfaceMesh` (UVs from the file; xatlas, as the renderer, if none)."""
-    path = Path(path)
-    if not path.is_file():
-        raise InputError(f"{path}: no such mesh file")
-    try:
-        mesh = trimesh.load_mesh(path, process=False)
-    except Exception as exc:  # trimesh raises many kinds for a broken file
-        raise InputError(f"{path}: cannot read mesh ({' '.join(str(exc).split()) or type(exc).__name__})") from exc
-    if isinstance(mesh, trimesh.Scene):
-        mesh = mesh.to_mesh()
-    if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
-        raise InputError(f"{path}: no triangles in the file")
+    mesh = read_trimesh(path)
     positions = np.asarray(mesh.vertices, dtype=np.float64)
     faces = np.asarray(mesh.faces, dtype=np.int64)
-    uv = getattr(mesh.visual, "uv", None)
-    if uv is None or len(uv) != len(positions) or not np.isfinite(uv).all():
-        import xatlas  # the same call as path_detail.render.mesh, so both see the same atlas
-
-        atlas = xatlas.Atlas()
-        atlas.add_mesh(positions.astype(np.float32), faces.astype(np.uint32))
-        atlas.generate()
-        vmapping, indices, uv = atlas[0]
-        positions, faces = positions[vmapping], indices.astype(np.int64)
-    return SurfaceMesh(positions, faces, np.asarray(uv, dtype=np.float64), source=str(path))
+    uv = file_uv(mesh)
+    if uv is None:
+        vmapping, faces, uv, _ = xatlas_uv(positions, faces)
+        positions = positions[vmapping]
+    return SurfaceMesh(positions, faces, uv, source=str(path))
 
 
 def as_surface(mesh: Any) -> SurfaceMesh:
@@ -294,21 +290,8 @@ def load_world_scene(path_json: str | Path, mesh: Any, fit_tol: float = FIT_TOL,
     location).
     """
     path = Path(path_json)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"{path}: cannot read: {exc.strerror if isinstance(exc, OSError) else exc}") from None
-    try:
-        doc = json.loads(text, parse_constant=_reject_constant)
-    except json.JSONDecodeError as exc:
-        raise InputError(f"{path}: malformed JSON at line {exc.lineno} column {exc.colno}: {exc.msg}") from None
-    except ValueError as exc:
-        raise InputError(f"{path}: {exc}") from None
+    doc = read_json(path)
     return parse_world_scene(doc, mesh, source=str(path), fit_tol=fit_tol, stats=stats, extend_seams=extend_seams)
-
-
-def _reject_constant(name: str) -> float:
-    raise ValueError(f"{name} is not a number JSON allows (NaN and Infinity are rejected)")
 
 
 def parse_world_scene(doc: Any, mesh: Any, source: str = "<dict>", fit_tol: float = FIT_TOL,

@@ -24,9 +24,11 @@ from pathlib import Path
 import numpy as np
 import trimesh
 
+from path_detail.encode.meshfile import file_uv, read_trimesh, xatlas_uv
+from path_detail.encode.paths import InputError as PathsInputError
 
-class InputError(ValueError):
-    """A mesh that cannot be used: one line naming the file."""
+# bad mesh files raise the same one-line error as the encoder's inputs (exit 2 from the CLI)
+InputError = PathsInputError
 
 
 @dataclass
@@ -94,19 +96,9 @@ def load_mesh(path: str | Path) -> MeshData:
     Scenes are concatenated into a single mesh. UVs come from the file; a mesh without UVs is
     parametrized with xatlas (``uv_source == "xatlas"``, ``charts`` set).
     """
-    path = Path(path)
-    if not path.is_file():
-        raise InputError(f"{path}: no such mesh file")
-    try:
-        mesh = trimesh.load_mesh(path, process=False)
-    except Exception as exc:  # trimesh raises many kinds for a broken file
-        raise InputError(f"{path}: cannot read mesh ({' '.join(str(exc).split()) or type(exc).__name__})") from exc
-    if isinstance(mesh, trimesh.Scene):
-        mesh = mesh.to_mesh()
-    if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
-        raise InputError(f"{path}: no triangles in the file")
-    uv = getattr(mesh.visual, "uv", None)
-    data = from_trimesh(mesh, uv=None if uv is None or len(uv) != len(mesh.vertices) else np.asarray(uv))
+    mesh = read_trimesh(path)
+    uv = file_uv(mesh)
+    data = from_trimesh(mesh, uv=uv)
     data.source = str(path)
     data.material = _material_of(mesh)
     return data
@@ -144,15 +136,9 @@ def from_trimesh(mesh: trimesh.Trimesh, uv: np.ndarray | None = None) -> MeshDat
 
 
 def _xatlas(positions: np.ndarray, faces: np.ndarray, normals: np.ndarray | None):
-    import xatlas
-
-    atlas = xatlas.Atlas()
-    atlas.add_mesh(positions.astype(np.float32), faces.astype(np.uint32))
-    atlas.generate()
-    vmapping, indices, uvs = atlas[0]
-    charts = int(atlas.chart_count)
+    vmapping, indices, uvs, charts = xatlas_uv(positions, faces)
     new_normals = normals[vmapping] if normals is not None and len(normals) == len(positions) else None
-    return positions[vmapping], indices.astype(np.int64), uvs.astype(np.float64), new_normals, charts
+    return positions[vmapping], indices, uvs, new_normals, charts
 
 
 def _normalize(v: np.ndarray, fallback: np.ndarray | None = None) -> np.ndarray:
