@@ -101,8 +101,43 @@ def blob(subdivisions: int = 3, seed: int = 7) -> None:
     write_obj("blob_nouv", mesh.vertices, mesh.vertex_normals, None, mesh.faces, kd=(0.55, 0.6, 0.5))
 
 
+def rounded_box(n: int = 12, exponent: float = 8.0) -> None:
+    """A box with rounded edges (a superellipsoid ``|x|^p + |y|^p + |z|^p = 1``, half-size 0.5), one UV chart
+    per face laid out 3 × 2 in [0,1]² (each face a third by a half of the tile, with a small gutter)."""
+    v, n_, uv, faces = [], [], [], []
+    # (axis of the normal, sign, u axis, v axis) per face; charts at (col, row) of a 3 x 2 layout
+    sides = [(0, 1, 2, 1), (0, -1, 2, 1), (1, 1, 0, 2), (1, -1, 0, 2), (2, 1, 0, 1), (2, -1, 0, 1)]
+    gutter = 0.02
+    for f, (ax, sgn, ua, va) in enumerate(sides):
+        col, row = f % 3, f // 3
+        base = len(v)
+        for j in range(n + 1):
+            for i in range(n + 1):
+                s, t = i / n, j / n
+                c = np.zeros(3)
+                c[ax] = sgn
+                # keep each face counter-clockwise seen from outside
+                c[ua] = (2 * s - 1) * (sgn if ax != 1 else -sgn) * (-1 if ax == 2 else 1)
+                c[va] = 2 * t - 1
+                p = c / np.sum(np.abs(c) ** exponent) ** (1 / exponent)
+                grad = np.sign(p) * np.abs(p) ** (exponent - 1)
+                v.append(tuple(0.5 * p))
+                n_.append(tuple(grad / np.linalg.norm(grad)))
+                uv.append(((col + gutter + s * (1 - 2 * gutter)) / 3, (row + gutter + t * (1 - 2 * gutter)) / 2))
+        for a, b, c3 in grid_faces(n, n):
+            faces.append((base + a, base + b, base + c3))
+    # orient every triangle outward (the face loops above are not all counter-clockwise)
+    V = np.array(v)
+    fixed = []
+    for a, b, c3 in faces:
+        nrm = np.cross(V[b] - V[a], V[c3] - V[a])
+        fixed.append((a, b, c3) if nrm @ (V[a] + V[b] + V[c3]) > 0 else (a, c3, b))
+    write_obj("rounded_box", v, n_, uv, fixed, kd=(0.6, 0.58, 0.55), ks=(0.15, 0.15, 0.15), ns=32)
+
+
 if __name__ == "__main__":
     plane()
+    rounded_box()
     cylinder()
     sphere()
     blob()

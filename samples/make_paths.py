@@ -203,7 +203,8 @@ SCENES = {"bricks": bricks, "crossing": crossing, "square": square, "one-sided":
           "curve": curve, "letters": letters, "cracks": cracks, "overhang": overhang, "scratches": scratches,
           "rings": rings, "ornament": ornament}
 #: sidecars: ``<model>.paths.json`` next to ``<model>.obj`` is what ``path-detail render <model>.obj`` draws
-SIDECARS = {"plane": "bricks", "cylinder": "rings", "sphere": "scratches", "blob_nouv": "cracks"}
+SIDECARS = {"plane": "bricks", "cylinder": "rings", "sphere": "scratches", "blob_nouv": "cracks",
+            "rounded_box": "square"}
 
 
 def _rounded(x):
