@@ -17,7 +17,7 @@ from path_detail.encode.elements import Elements
 from path_detail.encode.paths import Scene
 from path_detail.encode.solid import Solid, profile_regions
 
-AMBIENT = 0.15
+AMBIENT = 0.08  # as RenderOptions.ambient and docs/geometry.md "Shading"
 
 
 @dataclass
@@ -200,7 +200,7 @@ def _nearest_facet(prof: np.ndarray, x: np.ndarray, h: np.ndarray) -> tuple[np.n
 
 def shade(hits: Hits, view_dir: np.ndarray, light_dir: np.ndarray, materials: list[dict],
           lit: np.ndarray | None = None) -> np.ndarray:
-    """Blinn-Phong of docs/geometry.md: linear RGB (N, 3).
+    """Blinn-Phong of docs/geometry.md ("Shading"), white light: linear RGB (N, 3).
 
     ``view_dir`` (N, 3): direction of the viewing ray (toward the surface); ``light_dir`` (3,) toward the
     light; ``materials[k]`` has ``diffuse``, ``specular``, ``shininess``; ``lit`` (N,) bool from
@@ -219,7 +219,7 @@ def shade(hits: Hits, view_dir: np.ndarray, light_dir: np.ndarray, materials: li
     ndl = np.clip(n @ l_, 0.0, None)
     vis = np.ones(len(n)) if lit is None else lit.astype(np.float64)
     spec = np.where(ndl > 0, np.clip((n * hv).sum(1), 0.0, None) ** sh, 0.0)
-    return kd * (AMBIENT + (1 - AMBIENT) * ndl * vis)[:, None] + ks * (spec * vis)[:, None]
+    return AMBIENT * kd + vis[:, None] * (kd * ndl[:, None] + ks * spec[:, None])
 
 
 def shadowed(solid: Solid, hits: Hits, light_dir: np.ndarray, offset: float = 1e-6) -> np.ndarray:
