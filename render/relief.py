@@ -38,9 +38,9 @@ import numpy as np
 from .camera import Camera, direction
 from .context import get_context, gl_renderer
 from .detail import cache_dir
-from .mesh import VERTEX_ATTRIBUTES, VERTEX_FORMAT, Material, MeshData
+from .mesh import Material, MeshData
 from .program import build_program
-from .renderer import Frame, RenderOptions, Timing
+from .renderer import Frame, RenderOptions, Timing, mesh_vertex_array
 
 #: the published step counts are 16-32 linear and 6-8 binary; these are the defaults
 LINEAR_STEPS = 24
@@ -48,7 +48,6 @@ BINARY_STEPS = 8
 #: a map-format version: bump when the cached arrays change meaning
 MAPS_VERSION = 1
 
-_COMPONENTS = dict(zip(VERTEX_ATTRIBUTES, (int(f[0]) for f in VERTEX_FORMAT.split()), strict=True))
 
 
 @dataclass
@@ -245,18 +244,7 @@ class ReliefRenderer:
         self.defines = {"RELIEF_LINEAR_STEPS": o.linear_steps, "RELIEF_BINARY_STEPS": o.binary_steps,
                         "RELIEF_SHADOWS": int(o.shadows), "RELIEF_MATERIALS": max(1, len(maps.materials))}
         self.program = build_program(self.ctx, "relief.glsl", "relief.glsl", self.defines)
-        self._vbo = self.ctx.buffer(mesh.interleaved().tobytes())
-        self._ibo = self.ctx.buffer(mesh.faces.astype(np.uint32).tobytes())
-        parts, names = [], []
-        for name in VERTEX_ATTRIBUTES:
-            n = _COMPONENTS[name]
-            if name in self.program:
-                parts.append(f"{n}f")
-                names.append(name)
-            else:
-                parts.append(f"{n}x4")
-        self.vao = self.ctx.vertex_array(self.program, [(self._vbo, " ".join(parts), *names)],
-                                         index_buffer=self._ibo, index_element_size=4)
+        self.vao, self._vbo, self._ibo = mesh_vertex_array(self.ctx, self.program, mesh)
         k = o.supersample
         self.render_size = (size[0] * k, size[1] * k)
         self._targets = [self.ctx.texture(self.render_size, 4, dtype="f4") for _ in range(4)]

@@ -22,6 +22,22 @@ from .program import build_program
 _COMPONENTS = dict(zip(VERTEX_ATTRIBUTES, (int(f[0]) for f in VERTEX_FORMAT.split()), strict=True))
 
 
+def mesh_vertex_array(ctx: moderngl.Context, program: moderngl.Program, mesh: MeshData):
+    """``(vao, vbo, ibo)`` drawing ``mesh`` with ``program``; attributes the program does not use are skipped."""
+    vbo = ctx.buffer(mesh.interleaved().tobytes())
+    ibo = ctx.buffer(mesh.faces.astype(np.uint32).tobytes())
+    parts, names = [], []
+    for name in VERTEX_ATTRIBUTES:
+        n = _COMPONENTS[name]
+        if name in program:
+            parts.append(f"{n}f")
+            names.append(name)
+        else:
+            parts.append(f"{n}x4")
+    vao = ctx.vertex_array(program, [(vbo, " ".join(parts), *names)], index_buffer=ibo, index_element_size=4)
+    return vao, vbo, ibo
+
+
 @dataclass
 class RenderOptions:
     """What to draw: ``shadows`` (section 5.6), ``curved`` (curvature tracking), ``generic`` (all-on
@@ -81,18 +97,7 @@ class Renderer:
         self.defines = variant_defines(detail, shadows=self.options.shadows, curved=curved,
                                        aa=self.options.aa, generic=self.options.generic)
         self.program = build_program(self.ctx, "surface.glsl", "surface.glsl", self.defines)
-        self._vbo = self.ctx.buffer(mesh.interleaved().tobytes())
-        self._ibo = self.ctx.buffer(mesh.faces.astype(np.uint32).tobytes())
-        parts, names = [], []
-        for name in VERTEX_ATTRIBUTES:
-            n = _COMPONENTS[name]
-            if name in self.program:
-                parts.append(f"{n}f")
-                names.append(name)
-            else:
-                parts.append(f"{n}x4")
-        self.vao = self.ctx.vertex_array(self.program, [(self._vbo, " ".join(parts), *names)],
-                                         index_buffer=self._ibo, index_element_size=4)
+        self.vao, self._vbo, self._ibo = mesh_vertex_array(self.ctx, self.program, mesh)
         w, h = size
         self._targets = [self.ctx.texture((w, h), 4, dtype="f4") for _ in range(4)]
         self._depth = self.ctx.depth_renderbuffer((w, h))
