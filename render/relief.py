@@ -40,7 +40,7 @@ from .context import get_context, gl_renderer
 from .detail import cache_dir
 from .mesh import Material, MeshData
 from .program import build_program
-from .renderer import Frame, RenderOptions, Timing, mesh_vertex_array
+from .renderer import Frame, RenderOptions, Timing, mesh_vertex_array, read_frame
 
 #: the published step counts are 16-32 linear and 6-8 binary; these are the defaults
 LINEAR_STEPS = 24
@@ -306,16 +306,8 @@ class ReliefRenderer:
     def read(self) -> Frame:
         """The frame at the output size: colour box-filtered over each ``k × k`` block, the AOVs taken at
         the block's first sample."""
-        w, h = self.render_size
-        arrays = []
-        for k in range(4):
-            raw = self.fbo.read(attachment=k, components=4, dtype="f4")
-            arrays.append(np.frombuffer(raw, dtype=np.float32).reshape(h, w, 4)[::-1].copy())
-        color, hit, normal, tnormal = arrays
-        empty = hit[..., 3] <= 0.0
-        color[empty, :3] = self.options.background
-        color[..., 3] = np.where(empty, 0.0, 1.0)
-        hit[empty] = (0.0, 0.0, -2.0, 0.0)
+        f = read_frame(self.fbo, self.render_size, self.options.background)
+        color, hit, normal, tnormal = f.color, f.hit, f.normal, f.tnormal
         k = self.options.supersample
         if k > 1:
             ow, oh = self.size

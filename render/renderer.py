@@ -38,6 +38,22 @@ def mesh_vertex_array(ctx: moderngl.Context, program: moderngl.Program, mesh: Me
     return vao, vbo, ibo
 
 
+def read_frame(fbo: moderngl.Framebuffer, size: tuple[int, int], background) -> Frame:
+    """Read the four float attachments (colour, hit, normal, texture normal) back, top row first; pixels no
+    surface covered get ``background`` and feature id −2."""
+    w, h = size
+    arrays = []
+    for k in range(4):
+        raw = fbo.read(attachment=k, components=4, dtype="f4")
+        arrays.append(np.frombuffer(raw, dtype=np.float32).reshape(h, w, 4)[::-1].copy())
+    color, hit, normal, tnormal = arrays
+    empty = hit[..., 3] <= 0.0
+    color[empty, :3] = background
+    color[..., 3] = np.where(empty, 0.0, 1.0)
+    hit[empty] = (0.0, 0.0, -2.0, 0.0)
+    return Frame(color, hit, normal, tnormal)
+
+
 @dataclass
 class RenderOptions:
     """What to draw: ``shadows`` (section 5.6), ``curved`` (curvature tracking), ``generic`` (all-on
@@ -149,17 +165,7 @@ class Renderer:
         self.vao.render(moderngl.TRIANGLES)
 
     def read(self) -> Frame:
-        w, h = self.size
-        arrays = []
-        for k in range(4):
-            raw = self.fbo.read(attachment=k, components=4, dtype="f4")
-            arrays.append(np.frombuffer(raw, dtype=np.float32).reshape(h, w, 4)[::-1].copy())
-        color, hit, normal, tnormal = arrays
-        empty = hit[..., 3] <= 0.0
-        color[empty, :3] = self.options.background
-        color[..., 3] = np.where(empty, 0.0, 1.0)
-        hit[empty] = (0.0, 0.0, -2.0, 0.0)
-        return Frame(color, hit, normal, tnormal)
+        return read_frame(self.fbo, self.size, self.options.background)
 
     def render(self, camera: Camera, light: tuple[float, float], samples: int = 1) -> Frame:
         """One frame. ``samples > 1``: the colour is the box-filtered mean of that many stratified
