@@ -84,133 +84,195 @@ float ray_height(float h0, vec3 dir, float kappa_dir, float t) {
     return h0 + dir.z * t + 0.5 * kappa_dir * t * t;
 }
 
+// The grid walk of Algorithm 1 (a 2D DDA over the projected ray), shared by the point-sampling trace
+// and the antialiased walk (detail_aa.glsl). uv0, h0: entry point; dir: unit texture-space direction
+// (dir.z < 0); kappa_dir: curvature along the ray's projected direction (texture units, 0 when flat).
+struct Walk {
+    vec2 uv0;
+    float h0;
+    vec3 dir;
+    float kappa;
+    ivec2 cell;
+    ivec2 step;
+    vec2 tdelta;
+    vec2 tmax;
+    float t_in;
+};
+
+Walk walk_begin(vec2 uv0, float h0, vec3 dir, float kappa_dir) {
+    Walk w;
+    w.uv0 = uv0;
+    w.h0 = h0;
+    w.dir = dir;
+    w.kappa = kappa_dir;
+    vec2 n = vec2(u_grid_size);
+    w.cell = ivec2(floor(uv0 * n));
+    w.step = ivec2(sign(dir.xy));
+    vec2 inv = vec2(abs(dir.x) > 1e-20 ? 1.0 / dir.x : BIG, abs(dir.y) > 1e-20 ? 1.0 / dir.y : BIG);
+    w.tdelta = abs(inv) / n;
+    w.tmax.x = w.step.x > 0 ? ((float(w.cell.x) + 1.0) / n.x - uv0.x) * inv.x
+             : (w.step.x < 0 ? (float(w.cell.x) / n.x - uv0.x) * inv.x : BIG);
+    w.tmax.y = w.step.y > 0 ? ((float(w.cell.y) + 1.0) / n.y - uv0.y) * inv.y
+             : (w.step.y < 0 ? (float(w.cell.y) / n.y - uv0.y) * inv.y : BIG);
+    w.tmax = max(w.tmax, vec2(0.0));
+    w.t_in = 0.0;
+    return w;
+}
+
+// The current cell of a walk: its ray range [t_in, t_out], heights there and the ray (for a curved
+// mesh, the chord of the curved height over the cell).
+struct CellRay {
+    bool inside;   // the cell is in the grid
+    bool left;     // curved mesh: the ray left the surface (nothing to hit any more)
+    float t_in;
+    float t_out;
+    float h_in;
+    float h_out;
+    Ray r;
+};
+
+CellRay walk_cell(Walk w) {
+    CellRay cr;
+    cr.inside = all(greaterThanEqual(w.cell, ivec2(0))) && all(lessThan(w.cell, u_grid_size));
+    cr.left = false;
+    cr.t_in = w.t_in;
+    cr.t_out = cr.inside ? min(w.tmax.x, w.tmax.y) : BIG;
+    cr.h_in = ray_height(w.h0, w.dir, w.kappa, w.t_in);
+    cr.r.o = w.uv0;
+    cr.r.d = w.dir.xy;
+#if VARIANT_CURVED
+    if (cr.t_out < BIG) {
+        cr.h_out = ray_height(w.h0, w.dir, w.kappa, cr.t_out);
+        cr.r.hB = cr.t_out > cr.t_in ? (cr.h_out - cr.h_in) / (cr.t_out - cr.t_in) : w.dir.z + w.kappa * cr.t_in;
+    } else {
+        cr.r.hB = w.dir.z + w.kappa * cr.t_in;  // beyond the grid: continue along the tangent
+        cr.h_out = cr.r.hB < 0.0 ? -BIG : cr.h_in;
+    }
+    cr.r.hA = cr.h_in - cr.r.hB * cr.t_in;
+    cr.left = cr.h_in > u_h_top + 1e-6 && cr.r.hB >= 0.0;
+#else
+    cr.r.hA = w.h0;
+    cr.r.hB = w.dir.z;
+    cr.h_out = cr.t_out < BIG ? ray_height(w.h0, w.dir, 0.0, cr.t_out) : -BIG;
+#endif
+    return cr;
+}
+
+// Below everything without a hit (only by rounding at the previous cell's exit): the base.
+bool walk_below(CellRay cr) {
+    return cr.h_in < u_h_min - 2e-4 && cr.r.hB <= 0.0;
+}
+
+// Whether the cell's contents can be met by the ray over the cell (it gets below the cell's maximum
+// height, or an empty cell's base plane).
+bool walk_reaches(CellRay cr, vec4 c) {
+    return min(cr.h_in, cr.h_out) < c.b || (c.g < 0.5 && cr.h_out < 0.0);
+}
+
+void walk_next(inout Walk w, CellRay cr) {
+    w.t_in = cr.t_out;
+    if (w.tmax.x < w.tmax.y) { w.cell.x += w.step.x; w.tmax.x += w.tdelta.x; }
+    else { w.cell.y += w.step.y; w.tmax.y += w.tdelta.y; }
+}
+
+// The first hit of ray r in cell c over [t_in, t_out] (BIG if none) and its info. last_sub: the facet
+// of the subtraction the ray was last inside (the exit facet when a later piece or cell, with its own
+// straight approximation, finds the ray already out of it: a base "entry" below h = 0).
+float cell_first_hit(vec4 c, Ray r, float t_in, float t_out, vec3 dir, inout vec4 last_sub, out vec4 info) {
+    float t_hit = BIG;
+    info = vec4(0.0, 0.0, 1.0, -1.0);
+    if (c.g < 0.5) {
+        // empty cell: the base plane
+        vec2 b = height_range(r, false);
+        if (b.x < t_out && b.y > t_in) t_hit = max(b.x, t_in);
+        if (t_hit < BIG && r.hA + r.hB * t_hit < -1e-6 && last_sub.w >= 0.0) info = last_sub;
+        return t_hit;
+    }
+    // curved / perturbed elements: the local straight approximation of section 5.2 is taken per piece
+    // of the cell's ray (at most a quarter cell long), then refined at the hit. Only the part of the
+    // cell's ray between the cell's maximum height and the deepest point can meet anything (below
+    // h_min the base is solid and nothing subtracts)
+    vec2 band = height_band(r, u_h_min - 1e-4, c.b + 1e-6);
+    float ba = max(t_in, band.x);
+    float bb = min(t_out, band.y);
+    int pieces = ba < bb ? 1 : 0;
+#if HAS_QUADRATIC || HAS_PERTURBATION
+    if (pieces > 0 && cell_needs_refine(c)) {
+        float len = (bb - ba) * length(dir.xy) * float(max(u_grid_size.x, u_grid_size.y));
+        pieces = clamp(int(ceil(len * float(PIECES_PER_CELL))), 1, 2 * PIECES_PER_CELL);
+    }
+#endif
+    for (int pc = 0; pc < pieces && t_hit >= BIG; ++pc) {
+        float pa = mix(ba, bb, float(pc) / float(pieces));
+        float pb = pc + 1 == pieces ? bb : mix(ba, bb, float(pc + 1) / float(pieces));
+        float t0 = abs(r.hB) > 1e-20 ? -r.hA / r.hB : pa;
+        float t_ref = clamp(t0, pa, pb);
+        bool refine;
+        t_hit = eval_cell(c, r, pa, pb, r.o + t_ref * r.d, info, refine);
+        if (t_hit >= BIG) last_sub = last_subtraction(last_sub);
+#if HAS_QUADRATIC || HAS_PERTURBATION
+        // frames of curved / perturbed elements again, at the hit, until it settles (damped: the next
+        // frames are taken halfway to the new hit, so a hit that flips between two facets settles
+        // instead of oscillating)
+        float t_ref2 = t_hit;
+        for (int pass = 0; pass < REFINE_PASSES && refine && t_hit < BIG; ++pass) {
+            vec4 info2;
+            bool unused;
+            t_ref2 = pass == 0 ? t_hit : 0.5 * (t_ref2 + t_hit);
+            float t2 = eval_cell(c, r, pa, pb, r.o + t_ref2 * r.d, info2, unused);
+            if (t2 >= BIG) {
+                // with the frames at its hit the element no longer reaches this piece: the hit
+                // belongs to a later one
+                t_hit = BIG;
+                break;
+            }
+            bool settled = abs(t2 - t_hit) < 1e-5;
+            t_hit = t2;
+            info = info2;
+            if (settled) break;
+        }
+#endif
+    }
+    if (t_hit < BIG && info.w < 0.0 && r.hA + r.hB * t_hit < -1e-6 && last_sub.w >= 0.0) info = last_sub;
+    return t_hit;
+}
+
 // Algorithm 1: walk every grid cell the projected ray crosses, none skipped; a cell is evaluated only
 // where the ray gets below its maximum height; hits outside the current cell are ignored.
-// uv0, h0: entry point; dir: unit texture-space direction (dir.z < 0); kappa_dir: curvature along the
-// ray's projected direction (texture units, 0 on a flat mesh).
 Trace trace_detail(vec2 uv0, float h0, vec3 dir, float kappa_dir) {
     Trace tr;
     tr.found = false;
     tr.t = 0.0;
     tr.pos = vec3(uv0, h0);
     tr.info = vec4(0.0, 0.0, 1.0, -1.0);
-    vec2 n = vec2(u_grid_size);
-    vec2 g = uv0 * n;
-    ivec2 cell = ivec2(floor(g));
-    ivec2 step = ivec2(sign(dir.xy));
-    vec2 inv = vec2(abs(dir.x) > 1e-20 ? 1.0 / dir.x : BIG, abs(dir.y) > 1e-20 ? 1.0 / dir.y : BIG);
-    vec2 tdelta = abs(inv) / n;
-    vec2 tmax;
-    tmax.x = step.x > 0 ? ((float(cell.x) + 1.0) / n.x - uv0.x) * inv.x
-           : (step.x < 0 ? (float(cell.x) / n.x - uv0.x) * inv.x : BIG);
-    tmax.y = step.y > 0 ? ((float(cell.y) + 1.0) / n.y - uv0.y) * inv.y
-           : (step.y < 0 ? (float(cell.y) / n.y - uv0.y) * inv.y : BIG);
-    tmax = max(tmax, vec2(0.0));
-    float t_in = 0.0;
-    // the facet of the subtraction the ray was last inside (the exit facet when a later piece or cell,
-    // with its own straight approximation, finds the ray already out of it: a base "entry" below h = 0)
+    Walk w = walk_begin(uv0, h0, dir, kappa_dir);
     vec4 last_sub = vec4(0.0, 0.0, 1.0, -1.0);
     for (int it = 0; it < CONFIG_MAX_STEPS; ++it) {
-        bool inside = all(greaterThanEqual(cell, ivec2(0))) && all(lessThan(cell, u_grid_size));
-        float t_out = inside ? min(tmax.x, tmax.y) : BIG;
-        float h_in = ray_height(h0, dir, kappa_dir, t_in);
-        float h_out;
-        Ray r;
-        r.o = uv0;
-        r.d = dir.xy;
-#if VARIANT_CURVED
-        if (t_out < BIG) {
-            h_out = ray_height(h0, dir, kappa_dir, t_out);
-            r.hB = t_out > t_in ? (h_out - h_in) / (t_out - t_in) : dir.z + kappa_dir * t_in;
-        } else {
-            r.hB = dir.z + kappa_dir * t_in;  // beyond the grid: continue along the tangent
-            h_out = r.hB < 0.0 ? -BIG : h_in;
-        }
-        r.hA = h_in - r.hB * t_in;
-        if (h_in > u_h_top + 1e-6 && r.hB >= 0.0) return tr;  // left the surface: nothing to hit
-#else
-        r.hA = h0;
-        r.hB = dir.z;
-        h_out = t_out < BIG ? ray_height(h0, dir, 0.0, t_out) : -BIG;
-#endif
-        if (h_in < u_h_min - 2e-4 && r.hB <= 0.0) {
-            // below everything without a hit (only by rounding at the previous cell's exit): the base
+        CellRay cr = walk_cell(w);
+        if (cr.left) return tr;
+        if (walk_below(cr)) {
             tr.found = true;
-            tr.t = t_in;
-            tr.pos = vec3(uv0 + t_in * dir.xy, h_in);
+            tr.t = cr.t_in;
+            tr.pos = vec3(uv0 + cr.t_in * dir.xy, cr.h_in);
             return tr;
         }
-        vec4 c = inside ? grid_cell(cell) : vec4(0.0);
-        if (min(h_in, h_out) < c.b || (c.g < 0.5 && h_out < 0.0)) {
-            float t_hit = BIG;
-            vec4 info = vec4(0.0, 0.0, 1.0, -1.0);
-            if (c.g < 0.5) {
-                // empty cell: the base plane
-                vec2 b = height_range(r, false);
-                if (b.x < t_out && b.y > t_in) t_hit = max(b.x, t_in);
-            } else {
-                // curved / perturbed elements: the local straight approximation of section 5.2 is taken
-                // per piece of the cell's ray (at most a quarter cell long), then refined at the hit
-                // only the part of the cell's ray between the cell's maximum height and the deepest
-                // point can meet anything (below h_min the base is solid and nothing subtracts)
-                vec2 band = height_band(r, u_h_min - 1e-4, c.b + 1e-6);
-                float ba = max(t_in, band.x);
-                float bb = min(t_out, band.y);
-                int pieces = ba < bb ? 1 : 0;
-#if HAS_QUADRATIC || HAS_PERTURBATION
-                if (pieces > 0 && cell_needs_refine(c)) {
-                    float len = (bb - ba) * length(dir.xy) * max(n.x, n.y);
-                    pieces = clamp(int(ceil(len * float(PIECES_PER_CELL))), 1, 2 * PIECES_PER_CELL);
-                }
-#endif
-                for (int pc = 0; pc < pieces && t_hit >= BIG; ++pc) {
-                    float pa = mix(ba, bb, float(pc) / float(pieces));
-                    float pb = pc + 1 == pieces ? bb : mix(ba, bb, float(pc + 1) / float(pieces));
-                    float t0 = abs(r.hB) > 1e-20 ? -r.hA / r.hB : pa;
-                    float t_ref = clamp(t0, pa, pb);
-                    bool refine;
-                    t_hit = eval_cell(c, r, pa, pb, r.o + t_ref * r.d, info, refine);
-                    if (t_hit >= BIG) last_sub = last_subtraction(last_sub);
-#if HAS_QUADRATIC || HAS_PERTURBATION
-                    // frames of curved / perturbed elements again, at the hit, until it settles
-                    // (damped: the next frames are taken halfway to the new hit, so a hit that flips
-                    // between two facets settles instead of oscillating)
-                    float t_ref2 = t_hit;
-                    for (int pass = 0; pass < REFINE_PASSES && refine && t_hit < BIG; ++pass) {
-                        vec4 info2;
-                        bool unused;
-                        t_ref2 = pass == 0 ? t_hit : 0.5 * (t_ref2 + t_hit);
-                        float t2 = eval_cell(c, r, pa, pb, r.o + t_ref2 * r.d, info2, unused);
-                        if (t2 >= BIG) {
-                            // with the frames at its hit the element no longer reaches this piece:
-                            // the hit belongs to a later one
-                            t_hit = BIG;
-                            break;
-                        }
-                        bool settled = abs(t2 - t_hit) < 1e-5;
-                        t_hit = t2;
-                        info = info2;
-                        if (settled) break;
-                    }
-#endif
-                }
-            }
+        vec4 c = cr.inside ? grid_cell(w.cell) : vec4(0.0);
+        if (walk_reaches(cr, c)) {
+            vec4 info;
+            float t_hit = cell_first_hit(c, cr.r, cr.t_in, cr.t_out, dir, last_sub, info);
             if (t_hit < BIG) {
-                if (info.w < 0.0 && r.hA + r.hB * t_hit < -1e-6 && last_sub.w >= 0.0) info = last_sub;
                 tr.found = true;
                 tr.t = t_hit;
-                tr.pos = vec3(uv0 + t_hit * dir.xy, r.hA + r.hB * t_hit);
+                tr.pos = vec3(uv0 + t_hit * dir.xy, cr.r.hA + cr.r.hB * t_hit);
                 tr.info = info;
                 return tr;
             }
         }
-        if (!inside) return tr;
-        t_in = t_out;
-        if (tmax.x < tmax.y) { cell.x += step.x; tmax.x += tdelta.x; }
-        else { cell.y += step.y; tmax.y += tdelta.y; }
+        if (!cr.inside) return tr;
+        walk_next(w, cr);
     }
     // the step bound ran out (never on a grid the bound was sized for): take the base plane
-    float tb = abs(dir.z) > 1e-20 ? max(-h0 / dir.z, t_in) : t_in;
+    float tb = abs(dir.z) > 1e-20 ? max(-h0 / dir.z, w.t_in) : w.t_in;
     tr.found = true;
     tr.t = tb;
     tr.pos = vec3(uv0 + tb * dir.xy, 0.0);
