@@ -48,10 +48,11 @@ def render(
     light: Annotated[str | None, typer.Option("--light", help="AZIMUTH,ELEVATION of the light, degrees.")] = None,
     no_shadows: Annotated[bool, typer.Option("--no-shadows", help="Do not trace shadows (section 5.6).")] = False,
     generic: Annotated[bool, typer.Option("--generic", help="Force the all-on shader variant.")] = False,
-    aa: Annotated[bool, typer.Option("--aa", help="Antialiasing: 4 in-shader samples per pixel (section 5.7's "
-                                      "supersampling; region sampling not implemented).")] = False,
-    samples: Annotated[int, typer.Option("--samples", min=1, max=1024, help="Samples per pixel "
-                                         "(stratified supersampling; 64 makes a converged reference).")] = 1,
+    aa: Annotated[bool, typer.Option("--aa", help="Approximate antialiasing (section 5.7): region sampling of "
+                                      "isolated features, supersampling where CSG is needed.")] = False,
+    samples: Annotated[int | None, typer.Option("--samples", min=1, max=1024, help="Samples per pixel: "
+                                                "stratified supersampling (64 makes a converged reference); "
+                                                "with --aa, its supersamples (default 4).")] = None,
     flat: Annotated[bool, typer.Option("--flat", help="Do not track the mesh's curvature along the ray.")] = False,
     aov: Annotated[str | None, typer.Option("--aov", help="Extra EXR buffers: depth,normal,feature.")] = None,
     frames: Annotated[int, typer.Option("--frames", min=1, help="Timed frames (median reported).")] = 5,
@@ -96,16 +97,20 @@ def render(
     camera = cam.orbit_camera(mesh.centre, mesh.radius, view_t, fov, (width, height))
     if turntable is not None:
         _turntable(mesh, source, scene, turntable, elevation, view_t, fov, light_t, (width, height), output,
-                   report, compare, shadows=not no_shadows, generic=generic)
+                   report, compare, shadows=not no_shadows, generic=generic, aa=aa, samples=samples)
         return
     if compare:
         _compare(mesh, source, scene, compare, camera, light_t, (width, height), output, report,
                  shadows=not no_shadows, generic=generic, frames=frames, warmup=warmup)
         return
-    options = RenderOptions(shadows=not no_shadows, generic=generic, aa=aa, curved=False if flat else None)
+    # --aa: one draw whose shader supersamples (where CSG is needed); else `passes` stratified draws
+    aa_samples = samples or 4
+    passes = 1 if aa else (samples or 1)
+    options = RenderOptions(shadows=not no_shadows, generic=generic, aa=aa, aa_samples=aa_samples,
+                            curved=False if flat else None)
     renderer = Renderer(mesh, (width, height), scene, options)
-    frame = renderer.render(camera, light_t, samples=samples)
-    timing = renderer.time(camera, light_t, frames=frames, warmup=warmup, samples_per_pixel=samples)
+    frame = renderer.render(camera, light_t, samples=passes)
+    timing = renderer.time(camera, light_t, frames=frames, warmup=warmup, samples_per_pixel=passes)
     error = renderer.ctx.error
     if error != "GL_NO_ERROR":
         raise UsageError(f"OpenGL reported {error} while rendering")
@@ -132,7 +137,8 @@ def render(
     table.add_row("variant", " ".join(f"{k}={v}" for k, v in defines.items()))
     table.add_row("image", f"{width}×{height} · view {view_t[0]:g},{view_t[1]:g},{view_t[2]:g} · "
                   f"light {light_t[0]:g},{light_t[1]:g}")
-    table.add_row("time", f"{timing.ms_per_frame:.2f} ms/frame ({samples} spp; median of {timing.frames}, "
+    sampling = f"--aa, {aa_samples} supersamples where CSG is needed" if aa else f"{passes} spp"
+    table.add_row("time", f"{timing.ms_per_frame:.2f} ms/frame ({sampling}; median of {timing.frames}, "
                   f"{timing.warmup} warm-up) on {renderer.gl_renderer}")
     table.add_row("wrote", "\n".join(written))
     out.print(table)
@@ -153,7 +159,7 @@ def render(
         "fov": fov,
         "light": list(light_t),
         "aa": aa,
-        "samples": samples,
+        "samples": aa_samples if aa else passes,
         "frames": timing.frames,
         "warmup": timing.warmup,
         "ms_per_frame": timing.ms_per_frame,
@@ -204,9 +210,9 @@ def _compare(mesh, source, scene, methods_text, camera, light, size, output, rep
 
 
 def _turntable(mesh, source, scene, frames, elevation, view, fov, light, size, output, report, compare, *,
-               shadows, generic) -> None:
+               shadows, generic, aa=False, samples=None) -> None:
     """``--turntable N``: an orbit of N frames (``--compare`` puts the named methods beside each frame)."""
-    from path_detail.render.compare import MethodSet, parse_methods
+    from path_detail.render.compare import MethodSet, MethodSpec, parse_methods
     from path_detail.render.turntable import output_kind
     from path_detail.render.turntable import turntable as run_turntable
 
@@ -220,14 +226,16 @@ def _turntable(mesh, source, scene, frames, elevation, view, fov, light, size, o
 
         paths_scene = load_any(source).scene
     methods = MethodSet(mesh, paths_scene, scene, size, shadows=shadows, generic=generic)
+    primary = MethodSpec("path", aa=aa, samples=(samples or (4 if aa else 1)))
     try:
         if kind == "frames":
             info = run_turntable(methods, output, frames=frames, elevation=elevation, distance=view[2],
-                                 start_azimuth=view[0], fov=fov, light=light, compare=specs)
+                                 start_azimuth=view[0], fov=fov, light=light, compare=specs, primary=primary)
         else:
             with atomic_output(output) as tmp:
                 info = run_turntable(methods, output, frames=frames, elevation=elevation, distance=view[2],
-                                     start_azimuth=view[0], fov=fov, light=light, compare=specs, format_path=tmp)
+                                     start_azimuth=view[0], fov=fov, light=light, compare=specs, format_path=tmp,
+                                     primary=primary)
     finally:
         methods.release()
     ms = ", ".join(f"{k} {v:.1f} ms/frame" for k, v in info.ms.items())

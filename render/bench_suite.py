@@ -12,9 +12,9 @@ From Python: ``run_bench(scenes, config, out_dir)`` → the results dict (also `
 What it measures, per scene and view (close, middle, far, grazing):
 
 - FLIP error (and PSNR) against the path shader at ``reference_samples`` samples per pixel, and median
-  ms/frame (``ctx.finish()`` around each draw, after a warm-up), for point sampling, ``--aa`` (when the
-  path renderer has it), plain supersampling (2, 4, 16 spp), relief mapping at each R with and without
-  4× FSAA, and optionally the geometry baseline; the Pareto front of (ms, FLIP) is marked;
+  ms/frame (``ctx.finish()`` around each draw, after a warm-up), for point sampling, ``--aa``, plain
+  supersampling (2, 4, 16 spp), relief mapping at each R with and without 4× FSAA, and optionally the
+  geometry baseline; the Pareto front of (ms, FLIP) is marked;
 - texture bytes of each method (the paper's Table 1 beside relief mapping's maps);
 - the grid-resolution sweep of Figure 14: memory and ms/frame against grid resolution at three view
   elevations;
@@ -152,10 +152,8 @@ def pareto(points: list[tuple[float, float]]) -> list[int]:
     return front
 
 
-def _specs(cfg: BenchConfig, aa: bool) -> list[MethodSpec]:
-    specs = [MethodSpec("path")]
-    if aa:
-        specs.append(MethodSpec("path", aa=True))
+def _specs(cfg: BenchConfig) -> list[MethodSpec]:
+    specs = [MethodSpec("path"), MethodSpec("path", aa=True)]
     specs += [MethodSpec("path", samples=n) for n in cfg.samples if n > 1]
     for r in cfg.resolutions:
         specs += [MethodSpec("relief", resolution=r), MethodSpec("relief", resolution=r, fsaa=True)]
@@ -187,12 +185,7 @@ def run_bench(scenes: list[str | Path], cfg: BenchConfig, out_dir: str | Path,
         "notes": [],
     }
     loaded = [load_bench_scene(p) for p in paths]
-    probe = MethodSet(loaded[0].mesh, loaded[0].scene, None, (4, 4))
-    aa = probe.aa_available
-    if not aa:
-        results["notes"].append("path --aa: not measured: the path renderer does not implement antialiasing "
-                                "yet (VARIANT_AA is declared in config.glsl but no shader uses it)")
-    specs = _specs(cfg, aa)
+    specs = _specs(cfg)
     steps_total = len(loaded) * (len(cfg.views) + 2 + bool(cfg.variants)) + 1
     step = 0
 
@@ -364,12 +357,7 @@ def check_targets(results: dict, cfg: BenchConfig) -> list[dict]:
             aa = rows.get("path --aa")
             fsaa = [a for a in rows.values() if a["kind"] == "relief" and a["fsaa"]]
             reliefs = [a for a in rows.values() if a["kind"] == "relief" and a["resolution"] <= 2048]
-            if aa is None:
-                out.append({"scene": name, "view": view, "target": "--aa ≤ relief 4× FSAA (ms)", "met": None,
-                            "detail": "--aa not implemented in the path renderer yet"})
-                out.append({"scene": name, "view": view, "target": "--aa FLIP < relief at every R ≤ 2048²",
-                            "met": None, "detail": "--aa not implemented in the path renderer yet"})
-            else:
+            if aa is not None:
                 # relief with 4x FSAA at 1024² when run, else the fastest one that was
                 ref_fsaa = rows.get("relief 1024² 4x FSAA") or min(fsaa, key=lambda a: a["ms"], default=None)
                 if ref_fsaa is not None:

@@ -12,11 +12,10 @@ From Python::
     write_comparison("cmp.png", comp)      # one image: reference + methods, labels, insets
     methods.release()
 
-Method names (:func:`parse_method`): ``path`` (point sampling), ``aa`` (the path shader's ``--aa``, when
-the renderer implements it), ``ssN`` (the path shader with N stratified samples per pixel), ``reliefR``
-(relief mapping at R², default 512; ``-fsaa`` adds 2×2 supersampling, the paper's "4× FSAA"),
-``geometryD`` (a displaced mesh of the R=D height map rendered by VTK in a subprocess). The reference is
-the path shader at ``reference_samples`` (64) samples per pixel; errors are mean FLIP (LDR, sRGB, 67 ppd).
+Method names (:func:`parse_method`): ``path`` (point sampling), ``aa`` (the path shader's ``--aa``),
+``ssN`` (the path shader with N stratified samples per pixel), ``reliefR`` (relief mapping at R², default
+512; ``-fsaa`` adds 2×2 supersampling, the paper's "4× FSAA"), ``geometryD`` (a displaced mesh of the
+R=D height map rendered by VTK in a subprocess). The reference is the path shader at ``reference_samples`` (64) samples per pixel; errors are mean FLIP (LDR, sRGB, 67 ppd).
 """
 
 from __future__ import annotations
@@ -30,7 +29,6 @@ import numpy as np
 from .camera import Camera
 from .image import linear_to_srgb
 from .mesh import MeshData
-from .program import SHADER_DIR
 from .relief import ReliefMaps, ReliefOptions, ReliefRenderer, relief_maps
 from .renderer import Renderer, RenderOptions
 
@@ -45,15 +43,10 @@ class InputError(ValueError):
     """A bad method name (one line)."""
 
 
-def aa_available() -> bool:
-    """Whether the path shader implements ``VARIANT_AA`` (some shader besides config.glsl tests it)."""
-    return any("VARIANT_AA" in p.read_text(encoding="utf-8") for p in SHADER_DIR.glob("*.glsl")
-               if p.name != "config.glsl" and not p.name.startswith("relief"))
-
-
 @dataclass(frozen=True)
 class MethodSpec:
-    """One method: ``kind`` ``path`` / ``relief`` / ``geometry``; ``samples`` per pixel (path), ``aa``,
+    """One method: ``kind`` ``path`` / ``relief`` / ``geometry``; ``samples`` per pixel (path; with ``aa``
+    the in-shader supersamples where CSG is needed, 4 by default), ``aa``,
     ``resolution`` (relief / geometry maps), ``fsaa`` (relief 2×2 supersampling)."""
 
     kind: str
@@ -66,7 +59,7 @@ class MethodSpec:
     def name(self) -> str:
         if self.kind == "path":
             if self.aa:
-                return "path --aa" if self.samples == 1 else f"path --aa --samples {self.samples}"
+                return "path --aa" if self.samples in (1, 4) else f"path --aa --samples {self.samples}"
             return "path (1 spp)" if self.samples == 1 else f"path {self.samples} spp"
         if self.kind == "relief":
             return f"relief {self.resolution}²" + (" 4x FSAA" if self.fsaa else "")
@@ -138,17 +131,17 @@ class MethodSet:
         self._path: dict[bool, Renderer] = {}
         self._relief: dict[tuple[int, bool], ReliefRenderer] = {}
         self._maps: dict[int, ReliefMaps] = {}
-        self.aa_available = aa_available()
 
     @property
     def detail_bytes(self) -> int:
         return int(self.detail.grid.nbytes + self.detail.data.nbytes) if self.detail is not None else 0
 
-    def path_renderer(self, aa: bool = False) -> Renderer:
-        if aa not in self._path:
-            opts = RenderOptions(shadows=self.shadows, generic=self.generic, aa=aa)
-            self._path[aa] = Renderer(self.mesh, self.size, self.detail, opts)
-        return self._path[aa]
+    def path_renderer(self, aa: bool = False, aa_samples: int = 4) -> Renderer:
+        key = (aa, aa_samples if aa else 0)
+        if key not in self._path:
+            opts = RenderOptions(shadows=self.shadows, generic=self.generic, aa=aa, aa_samples=aa_samples)
+            self._path[key] = Renderer(self.mesh, self.size, self.detail, opts)
+        return self._path[key]
 
     def maps(self, resolution: int) -> ReliefMaps:
         if resolution not in self._maps:
@@ -175,13 +168,12 @@ class MethodSet:
             warmup: int = 1) -> Result:
         """Render (and time, when ``frames`` > 0) one method."""
         if spec.kind == "path":
-            if spec.aa and not self.aa_available:
-                raise InputError("path --aa: the path renderer does not implement antialiasing yet "
-                                 "(VARIANT_AA is declared but unused)")
-            r = self.path_renderer(spec.aa)
-            color = r.render(camera, light, samples=spec.samples).color[..., :3].copy()
+            # --aa: one draw, its supersamples in the shader; else `samples` stratified draws
+            passes = 1 if spec.aa else spec.samples
+            r = self.path_renderer(spec.aa, spec.samples if spec.aa and spec.samples > 1 else 4)
+            color = r.render(camera, light, samples=passes).color[..., :3].copy()
             ms = r.time(camera, light, frames=frames, warmup=warmup,
-                        samples_per_pixel=spec.samples).ms_per_frame if frames > 0 else None
+                        samples_per_pixel=passes).ms_per_frame if frames > 0 else None
             return Result(spec.name, color, ms, self.detail_bytes,
                           extra={"defines": dict(r.defines), "samples": spec.samples, "aa": spec.aa})
         if spec.kind == "relief":

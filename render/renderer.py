@@ -63,6 +63,7 @@ class RenderOptions:
     curved: bool | None = None  # None: from the mesh (any vertex curvature)
     generic: bool = False
     aa: bool = False
+    aa_samples: int = 4  # --aa's supersamples where CSG is needed (halfway to the pixel's corners for 4)
     background: tuple[float, float, float] = (0.02, 0.02, 0.025)
     light_color: tuple[float, float, float] = (1.0, 1.0, 1.0)
     ambient: tuple[float, float, float] = (0.08, 0.08, 0.08)
@@ -111,7 +112,8 @@ class Renderer:
         if curved is None:
             curved = bool(np.abs(mesh.curvature).max() > 1e-6) if len(mesh.curvature) else False
         self.defines = variant_defines(detail, shadows=self.options.shadows, curved=curved,
-                                       aa=self.options.aa, generic=self.options.generic)
+                                       aa=self.options.aa, generic=self.options.generic,
+                                       aa_samples=self.options.aa_samples)
         self.program = build_program(self.ctx, "surface.glsl", "surface.glsl", self.defines)
         self.vao, self._vbo, self._ibo = mesh_vertex_array(self.ctx, self.program, mesh)
         w, h = size
@@ -152,6 +154,9 @@ class Renderer:
             self.detail.set_uniforms(self._set)
             # the facet loops' bound as a uniform (a constant one gets unrolled, slower on llvmpipe)
             self._set("u_point_limit", int(self.defines.get("CONFIG_MAX_HITS", 16)) - 1)
+            if "u_aa_offsets" in self.program:
+                offsets = subpixel_offsets(int(self.defines["CONFIG_AA_SAMPLES"]))
+                self.program["u_aa_offsets"].write(np.asarray(offsets, dtype="f4").tobytes())
 
     # -- drawing -----------------------------------------------------------------------------------
 

@@ -137,10 +137,11 @@ def turntable(methods: MethodSet, output: str | Path, frames: int = 36, elevatio
               distance: float = 2.5, start_azimuth: float = 0.0, fov: float = 35.0,
               light: tuple[float, float] = (60.0, 50.0), light_follows: bool = False,
               compare: list[MethodSpec | str] | None = None, fps: int = 24, show_progress: bool = True,
-              format_path: str | Path | None = None) -> TurntableInfo:
+              format_path: str | Path | None = None, primary: MethodSpec | None = None) -> TurntableInfo:
     """Render an orbit of ``frames`` views at ``elevation`` (degrees) and ``distance`` (bounding radii).
 
-    The first panel is always the path shader (point sampling); ``compare`` adds methods beside it (names
+    The first panel is the path shader, ``primary`` (default point sampling; ``MethodSpec("path", aa=True)``
+    for ``--aa``); ``compare`` adds methods beside it (names
     as in :func:`render.compare.parse_method`). ``light_follows`` turns the light with the camera.
     ``output`` decides the kind (:func:`output_kind`); ``format_path`` writes there instead (same kind;
     for a temporary name) while the kind still follows ``output``. A rich progress bar on stderr shows
@@ -149,7 +150,7 @@ def turntable(methods: MethodSet, output: str | Path, frames: int = 36, elevatio
     if frames < 1:
         raise InputError(f"--turntable {frames}: need at least one frame")
     kind = output_kind(output)
-    specs = [MethodSpec("path")] + [parse_method(s) if isinstance(s, str) else s for s in (compare or [])]
+    specs = [primary or MethodSpec("path")] + [parse_method(s) if isinstance(s, str) else s for s in (compare or [])]
     mesh = methods.mesh
     size = methods.size
     dest = Path(format_path or output)

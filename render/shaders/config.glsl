@@ -35,6 +35,9 @@
 #ifndef CONFIG_MAX_LIST
 #define CONFIG_MAX_LIST 16    // longest cell list
 #endif
+#ifndef CONFIG_AA_SAMPLES
+#define CONFIG_AA_SAMPLES 4   // VARIANT_AA's supersamples where CSG is needed (offsets: u_aa_offsets)
+#endif
 #ifndef CONFIG_MAX_STEPS
 #define CONFIG_MAX_STEPS 4096 // bound on the cells one ray walks (a safety net, never reached normally)
 #endif

@@ -284,91 +284,127 @@ vec3 to_texture(vec3 w, vec3 t, vec3 b, vec3 n, vec3 scale) {
     return vec3(dot(w, t) / scale.x, dot(w, b) / scale.y, dot(w, n) / scale.z);
 }
 
-// One point sample: the visible point along the view ray through the mesh point p (uv), shaded.
-DetailHit detail_sample(vec2 uv, vec3 p, vec3 t, vec3 b, vec3 n, vec3 view, vec3 l, vec2 uv_scale,
-                        vec2 curvature) {
+// What shading a point of the detail needs from the fragment: the mesh frame and the texture-space
+// view and light directions.
+struct SurfaceFrame {
+    vec2 uv;        // the fragment's mesh point (at h_top)
+    vec3 p;
+    vec3 t;
+    vec3 b;
+    vec3 n;
+    vec3 view;      // world, towards the eye
+    vec3 l;         // world, towards the light
+    vec3 scale;     // world length of one texture unit along u, v, h
+    vec3 dir;       // texture-space view ray (unit, dir.z < 0)
+    float kappa_dir;
+    vec3 lt;        // texture-space direction towards the light (unit; lt.z <= 0: the light is below)
+    float kappa_l;
+};
+
+SurfaceFrame surface_frame(vec2 uv, vec3 p, vec3 t, vec3 b, vec3 n, vec3 view, vec3 l, vec2 uv_scale,
+                           vec2 curvature) {
+    SurfaceFrame sf;
+    sf.uv = uv;
+    sf.p = p;
+    sf.t = t;
+    sf.b = b;
+    sf.n = n;
+    sf.view = view;
+    sf.l = l;
+    sf.scale = vec3(uv_scale, sqrt(uv_scale.x * uv_scale.y));
+    vec3 dir = to_texture(-view, t, b, n, sf.scale);
+    dir.z = min(dir.z, -1e-6 * length(dir.xy));
+    sf.dir = normalize(dir);
+    vec3 lt = to_texture(l, t, b, n, sf.scale);
+    sf.lt = lt.z <= 1e-6 * length(lt.xy) ? vec3(0.0, 0.0, -1.0) : normalize(lt);
+    sf.kappa_dir = 0.0;
+    sf.kappa_l = 0.0;
+#if VARIANT_CURVED
+    vec2 kappa = curvature * uv_scale * uv_scale / sf.scale.z;  // texture units
+    sf.kappa_dir = kappa.x * sf.dir.x * sf.dir.x + kappa.y * sf.dir.y * sf.dir.y;
+    sf.kappa_l = kappa.x * sf.lt.x * sf.lt.x + kappa.y * sf.lt.y * sf.lt.y;
+#endif
+    return sf;
+}
+
+// Section 5.6: re-project the visible point pos (u, v, h) with facet info onto the object surface along
+// the light and trace it again; shadowed (0) where the light reaches a different facet first: the same
+// element's facet (same record, same facet normal) or the same point means lit (1).
+float shadow_lit(SurfaceFrame sf, vec3 pos, vec4 info) {
+#if VARIANT_SHADOWS
+    if (sf.lt.z <= 0.0) return 0.0;
+    float back = (u_h_top - pos.z) / sf.lt.z;
+    vec2 start = pos.xy + back * sf.lt.xy;
+    Trace sh = trace_detail(start, u_h_top, -sf.lt, sf.kappa_l);
+    float tol = 2e-5 + 2e-3 / float(max(u_grid_size.x, u_grid_size.y));
+    bool same_facet = int(sh.info.w) == int(info.w)
+        && abs(dot(normalize(sh.info.xyz), normalize(info.xyz))) > 0.999;
+    return (sh.found && !same_facet && distance(sh.pos, pos) > tol) ? 0.0 : 1.0;
+#else
+    return 1.0;
+#endif
+}
+
+// The world-space normal of a texture-space facet normal.
+vec3 world_normal(SurfaceFrame sf, vec3 nt) {
+    return normalize(nt.x / sf.scale.x * sf.t + nt.y / sf.scale.y * sf.b + nt.z / sf.scale.z * sf.n);
+}
+
+// The world position of a texture-space point (u, v, h) near the fragment's.
+vec3 world_point(SurfaceFrame sf, vec3 pos) {
+    vec2 duv = pos.xy - sf.uv;
+    return sf.p + sf.t * (duv.x * sf.scale.x) + sf.b * (duv.y * sf.scale.y) + sf.n * ((pos.z - u_h_top) * sf.scale.z);
+}
+
+// The material of a facet info's element (the base's for info.w < 0) and its feature id.
+Material info_material(vec4 info, out int feature) {
+    int rec = int(info.w);
+    feature = -1;
+    if (rec < 0) return base_material();
+    Element e = load_element(rec);
+    feature = e.id;
+    return load_material(e.material);
+}
+
+// A visible point pos with facet info, shaded (lit: 1 lit, 0 in shadow), with its AOVs.
+DetailHit shade_point(SurfaceFrame sf, vec3 pos, vec4 info, float lit) {
     DetailHit hit;
     hit.discard_fragment = false;
-    vec3 scale = vec3(uv_scale, sqrt(uv_scale.x * uv_scale.y));
-    vec3 dir = to_texture(-view, t, b, n, scale);
-    dir.z = min(dir.z, -1e-6 * length(dir.xy));
-    dir = normalize(dir);
-    float kappa_dir = 0.0;
-    vec2 kappa = curvature * uv_scale * uv_scale / scale.z;  // texture units
-#if VARIANT_CURVED
-    kappa_dir = kappa.x * dir.x * dir.x + kappa.y * dir.y * dir.y;
-#endif
-    Trace tr = trace_detail(uv, u_h_top, dir, kappa_dir);
-    if (!tr.found) {
-        hit.discard_fragment = true;
-        return hit;
-    }
-    vec3 nt = normalize(tr.info.xyz);
-    if (dot(nt, dir) > 0.0) nt = -nt;
-    vec3 nw = normalize(nt.x / scale.x * t + nt.y / scale.y * b + nt.z / scale.z * n);
-    int rec = int(tr.info.w);
-    Material m = base_material();
-    int feature = -1;
-    if (rec >= 0) {
-        Element e = load_element(rec);
-        feature = e.id;
-        m = load_material(e.material);
-    }
-    float lit = 1.0;
-#if VARIANT_SHADOWS
-    vec3 lt = to_texture(l, t, b, n, scale);
-    if (lt.z <= 1e-6 * length(lt.xy)) {
-        lit = 0.0;
-    } else {
-        lt = normalize(lt);
-        // re-project the visible point onto the object surface along the light, trace it again
-        float back = (u_h_top - tr.pos.z) / lt.z;
-        vec2 start = tr.pos.xy + back * lt.xy;
-        float kl = 0.0;
-#if VARIANT_CURVED
-        kl = kappa.x * lt.x * lt.x + kappa.y * lt.y * lt.y;
-#endif
-        Trace sh = trace_detail(start, u_h_top, -lt, kl);
-        // shadowed where the light reaches a different facet first (section 5.6): the same element's
-        // facet (same record, same facet normal) or the same point means lit
-        float tol = 2e-5 + 2e-3 / float(max(u_grid_size.x, u_grid_size.y));
-        bool same_facet = int(sh.info.w) == int(tr.info.w)
-            && abs(dot(normalize(sh.info.xyz), normalize(tr.info.xyz))) > 0.999;
-        if (sh.found && !same_facet && distance(sh.pos, tr.pos) > tol) lit = 0.0;
-    }
-#endif
-    hit.color = blinn_phong(m, nw, l, view, lit);
-    hit.height = tr.pos.z;
-    hit.feature = feature;
-    vec2 duv = tr.pos.xy - uv;
-    hit.world = p + t * (duv.x * scale.x) + b * (duv.y * scale.y) + n * ((tr.pos.z - u_h_top) * scale.z);
+    vec3 nt = normalize(info.xyz);
+    if (dot(nt, sf.dir) > 0.0) nt = -nt;
+    vec3 nw = world_normal(sf, nt);
+    Material m = info_material(info, hit.feature);
+    hit.color = blinn_phong(m, nw, sf.l, sf.view, lit);
+    hit.height = pos.z;
+    hit.world = world_point(sf, pos);
     hit.world_normal = nw;
     hit.texture_normal = nt;
     return hit;
 }
 
-// The fragment's colour and AOVs. duv = (dFdx(uv), dFdy(uv)), dpdx / dpdy the screen derivatives of the
-// mesh point (taken in uniform control flow by the caller).
-DetailHit detail_shade(vec2 uv, vec3 p, vec3 t, vec3 b, vec3 n, vec3 view, vec3 l, vec2 uv_scale,
-                       vec2 curvature, vec4 duv, vec3 dpdx, vec3 dpdy) {
-    DetailHit hit = detail_sample(uv, p, t, b, n, view, l, uv_scale, curvature);
-#if VARIANT_AA
-    // section 5.7's supersampling: four samples halfway between the pixel centre and its corners, box
-    // filter (the AOVs stay those of the centre). Region sampling of isolated features is not done: every
-    // cell is supersampled.
-    vec3 acc = vec3(0.0);
-    int used = 0;
-    for (int k = 0; k < 4; ++k) {
-        vec2 o = vec2((k & 1) == 0 ? -0.25 : 0.25, (k & 2) == 0 ? -0.25 : 0.25);
-        vec2 uv_s = uv + o.x * duv.xy + o.y * duv.zw;
-        vec3 p_s = p + o.x * dpdx + o.y * dpdy;
-        DetailHit s = detail_sample(uv_s, p_s, t, b, n, normalize(u_eye - p_s), l, uv_scale, curvature);
-        if (!s.discard_fragment) {
-            acc += s.color;
-            ++used;
-        }
+// One point sample: the visible point along the view ray through the mesh point, shaded.
+DetailHit detail_sample(SurfaceFrame sf) {
+    Trace tr = trace_detail(sf.uv, u_h_top, sf.dir, sf.kappa_dir);
+    if (!tr.found) {
+        DetailHit hit;
+        hit.discard_fragment = true;
+        return hit;
     }
-    if (used > 0) hit.color = acc / float(used);
+    return shade_point(sf, tr.pos, tr.info, shadow_lit(sf, tr.pos, tr.info));
+}
+
+#if VARIANT_AA
+#include "detail_aa.glsl"
 #endif
-    return hit;
+
+// The fragment's colour and AOVs. duv = (dFdx(uv), dFdy(uv)): the pixel footprint in texture space
+// (taken in uniform control flow by the caller).
+DetailHit detail_shade(vec2 uv, vec3 p, vec3 t, vec3 b, vec3 n, vec3 view, vec3 l, vec2 uv_scale,
+                       vec2 curvature, vec4 duv) {
+    SurfaceFrame sf = surface_frame(uv, p, t, b, n, view, l, uv_scale, curvature);
+#if VARIANT_AA
+    return detail_aa(sf, duv);
+#else
+    return detail_sample(sf);
+#endif
 }

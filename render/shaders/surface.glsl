@@ -60,10 +60,8 @@ Material base_material() {
 #endif
 
 void main() {
-    // screen derivatives first, in uniform control flow (for VARIANT_AA's sub-pixel samples)
+    // the pixel footprint in texture space first, in uniform control flow (for VARIANT_AA)
     vec4 duv = vec4(dFdx(v_uv), dFdy(v_uv));
-    vec3 dpdx = dFdx(v_position);
-    vec3 dpdy = dFdy(v_position);
     vec3 n = normalize(v_normal);
     if (!gl_FrontFacing) n = -n;   // two-sided: open meshes show their inside
     vec3 t = normalize(v_tangent.xyz - n * dot(n, v_tangent.xyz));
@@ -74,7 +72,7 @@ void main() {
     vec3 view = normalize(u_eye - v_position);
     vec3 l = normalize(u_light_dir);
 #if HAS_DETAIL
-    DetailHit hit = detail_shade(v_uv, v_position, t, b, n, view, l, v_uv_scale, curvature, duv, dpdx, dpdy);
+    DetailHit hit = detail_shade(v_uv, v_position, t, b, n, view, l, v_uv_scale, curvature, duv);
     if (hit.discard_fragment) discard;
     o_color = vec4(hit.color, 1.0);
     o_hit = vec4(hit.height, distance(u_eye, hit.world), float(hit.feature), 1.0);

@@ -1,0 +1,414 @@
+// Approximate antialiasing (section 5.7, docs/geometry.md "Antialiasing"): one walk of the grid along
+// the pixel's centre ray carrying the pixel footprint (the parallelogram spanned by the UV derivatives
+// at the mesh surface) and the part of it still to cover. Each cell the ray reaches is resolved by
+//  - region sampling when it is isolated (one element, no relation): every visible facet of the
+//    element's profile inside the footprint, weighted by its share of the footprint, with the lit part
+//    of each found by re-projecting its delimiting points towards the light;
+//  - supersampling otherwise (CSG: crossings, ends, corners, priorities): CONFIG_AA_SAMPLES parallel
+//    rays at u_aa_offsets, evaluated in this cell as its elements are decoded.
+// Region sampling removes its share of the footprint, supersampling the share of its samples that hit;
+// what is left when the ray reaches the base is the base surface.
+// Included by detail.glsl when VARIANT_AA.
+
+uniform vec2 u_aa_offsets[CONFIG_AA_SAMPLES];  // sub-pixel sample offsets in pixels, in (-0.5, 0.5)^2
+
+// elements region-sampled once per pixel (an element is listed by every cell along the ray it covers)
+const int AA_REGIONED = 4;
+
+// --- the footprint across an element -----------------------------------------------------------------
+// The offset of a footprint ray from the centre ray along the element's normal N2 is
+// delta = a (duv.xy . N2) + b (duv.zw . N2), a, b uniform in (-1/2, 1/2): a trapezoid density. Its CDF
+// weighs every visible piece by its share of the pixel (the box filter over the pixel, exactly, for a
+// straight element and parallel rays).
+struct Footprint {
+    float lo;   // lowest offset (-s / 2)
+    float s;    // total extent
+    float a;    // the two uniform widths as fractions of s (a + b = 1)
+    float b;
+};
+
+Footprint footprint_across(vec4 duv, vec2 N2) {
+    float ex = abs(dot(duv.xy, N2));
+    float ey = abs(dot(duv.zw, N2));
+    Footprint f;
+    f.s = max(ex + ey, 1e-9);
+    float a = max(ex / f.s, 1e-3);
+    float b = max(ey / f.s, 1e-3);
+    f.a = a / (a + b);
+    f.b = b / (a + b);
+    f.lo = -0.5 * f.s;
+    return f;
+}
+
+float ramp2(float z) {
+    z = max(z, 0.0);
+    return 0.5 * z * z;
+}
+
+// The share of the footprint's rays whose offset is below d.
+float footprint_cdf(Footprint f, float d) {
+    float z = clamp((d - f.lo) / f.s, 0.0, 1.0);
+    float c = (ramp2(z) - ramp2(z - f.a) - ramp2(z - f.b) + ramp2(z - 1.0)) / (f.a * f.b);
+    return clamp(c, 0.0, 1.0);
+}
+
+// --- the element's boundary seen along parallel lines (view rays or light rays) ------------------------
+// In the element's profile plane, the boundary of its solid is the profile polyline plus the base line
+// h = 0 outside the mouth (the offsets where the profile is below the base). Sheared along the ray
+// direction, every ray becomes a point u on a line and the first boundary point it meets is the one of
+// least key (view: the ray parameter t; light: -h). The shear is affine, so two facets cross only at
+// shared vertices and the winner is constant between consecutive vertex / mouth coordinates.
+// Slot 0: the view, slot 1: the light; HITS entries each.
+float gE_u[2 * HITS];   // vertex coordinate
+float gE_k[2 * HITS];   // vertex key
+float gE_m[2 * HITS];   // mouth boundaries (sorted pairs)
+float gE_base[2];       // the base line's key
+int gE_n;               // profile points
+int gE_nm;              // mouth boundaries
+
+// The winning boundary piece at coordinate u: facet i (points i, i + 1), -1 the base, -2 none; its key.
+int envelope_winner(int slot, float u, out float key) {
+    int o = slot * HITS;
+    int best = -2;
+    key = BIG;
+    for (int i = 0; i + 1 < gE_n; ++i) {
+        float ua = gE_u[o + i];
+        float ub = gE_u[o + i + 1];
+        if (u < min(ua, ub) || u > max(ua, ub) || abs(ub - ua) < 1e-12) continue;
+        float k = mix(gE_k[o + i], gE_k[o + i + 1], (u - ua) / (ub - ua));
+        if (k < key) { key = k; best = i; }
+    }
+    bool in_mouth = false;
+    for (int m = 0; m + 1 < gE_nm; m += 2) {
+        if (u > gE_m[o + m] && u < gE_m[o + m + 1]) in_mouth = true;
+    }
+    if (!in_mouth && gE_base[slot] < key) { key = gE_base[slot]; best = -1; }
+    return best;
+}
+
+// Sorted breakpoints of slot's envelope strictly inside (lo, hi), with lo and hi themselves.
+float gB[2 * HITS + 4];
+int envelope_breaks(int slot, float lo, float hi) {
+    int o = slot * HITS;
+    int nb = 0;
+    gB[nb++] = lo;
+    for (int pass = 0; pass < 2; ++pass) {
+        int count = pass == 0 ? gE_n : gE_nm;
+        for (int i = 0; i < count; ++i) {
+            float x = pass == 0 ? gE_u[o + i] : gE_m[o + i];
+            if (x <= lo || x >= hi || nb >= 2 * HITS + 3) continue;
+            int j = nb;
+            while (j > 1 && gB[j - 1] > x) { gB[j] = gB[j - 1]; --j; }
+            gB[j] = x;
+            ++nb;
+        }
+    }
+    gB[nb++] = hi;
+    return nb;
+}
+
+// The share of the light-coordinate range [ca, cb] where piece w (a facet, or -1 the base) is what the
+// light meets first, as sub-ranges mapped back linearly onto view offsets [da, db] and weighed by fp.
+float lit_share(int w, float ca, float cb, float da, float db, Footprint fp) {
+    if (abs(cb - ca) < 1e-9) {
+        float key;
+        return envelope_winner(1, 0.5 * (ca + cb), key) == w
+            ? footprint_cdf(fp, db) - footprint_cdf(fp, da) : 0.0;
+    }
+    bool flip = cb < ca;
+    float lo = flip ? cb : ca;
+    float hi = flip ? ca : cb;
+    // gB is the caller's too: copy what this needs first
+    int nb = envelope_breaks(1, lo, hi);
+    float lit = 0.0;
+    for (int k = 0; k + 1 < nb; ++k) {
+        float x0 = gB[k];
+        float x1 = gB[k + 1];
+        if (x1 - x0 <= 0.0) continue;
+        float key;
+        if (envelope_winner(1, 0.5 * (x0 + x1), key) != w) continue;
+        float f0 = (x0 - ca) / (cb - ca);
+        float f1 = (x1 - ca) / (cb - ca);
+        float d0 = mix(da, db, f0);
+        float d1 = mix(da, db, f1);
+        lit += abs(footprint_cdf(fp, max(d0, d1)) - footprint_cdf(fp, min(d0, d1)));
+    }
+    return lit;
+}
+
+// The pixel's largest contribution, for the AOVs.
+struct Pick {
+    float w;
+    vec3 pos;
+    vec4 info;
+};
+
+void pick_offer(inout Pick p, float w, vec3 pos, vec4 info) {
+    if (w > p.w) { p.w = w; p.pos = pos; p.info = info; }
+}
+
+// Outside another feature's shadow (1) or in it (0): the visible point pos of element rec traced
+// towards the light (the element's own shadow is found in its profile plane instead).
+// A hit within `margin` of the point is the point's own surface (its position comes from the element's
+// straight approximation, the trace's from the refined curve).
+float external_lit(SurfaceFrame sf, vec3 pos, int rec, float margin) {
+#if VARIANT_SHADOWS
+    if (sf.lt.z <= 0.0) return 0.0;
+    float back = (u_h_top - pos.z) / sf.lt.z;
+    Trace sh = trace_detail(pos.xy + back * sf.lt.xy, u_h_top, -sf.lt, sf.kappa_l);
+    float tol = 2e-5 + 2e-3 / float(max(u_grid_size.x, u_grid_size.y));
+    int other = int(sh.info.w);
+    return (sh.found && other >= 0 && other != rec && distance(sh.pos, pos) > tol + margin) ? 0.0 : 1.0;
+#else
+    return 1.0;
+#endif
+}
+
+// Region sampling (section 5.7) of the isolated element at texel rec, for the part of the footprint the
+// centre ray's cell can resolve. Adds the weighted colours to acc and returns the share of the footprint
+// resolved; -1 when region sampling does not apply here (the caller supersamples): a rising chord on a
+// curved mesh, or an element end within the footprint's reach.
+float region_sample(SurfaceFrame sf, int rec, CellRay cr, vec4 duv, inout vec3 acc, inout Pick pick) {
+    Ray r = cr.r;
+    if (r.hB > -1e-9) return -1.0;
+    Element e = load_element(rec);
+    float t_base = -r.hA / r.hB;
+    vec2 xref = r.o + clamp(t_base, cr.t_in, min(cr.t_out, 0.5 * BIG)) * r.d;
+    Frame f = element_frame(e, xref);
+    // an end within reach: the travel of the rays down to the deepest point plus the footprint along T
+    float reach = 0.5 * (abs(dot(duv.xy, f.T)) + abs(dot(duv.zw, f.T)))
+                + length(r.d) * max((u_h_min - r.hA) / r.hB, 0.0);
+    if (min(distance(f.c, e.p0), distance(f.c, e.p2)) <= reach) return -1.0;
+    float sigma = perturbation_scale(e.perturbation, f.s);
+    vec2 N2 = vec2(-f.T.y, f.T.x);
+    float d0 = dot(r.o - f.c, N2);
+    float dd = dot(r.d, N2);
+    Footprint fp = footprint_across(duv, N2);
+    // the light in the profile plane (travelling up towards it): dl across, hl up
+    float dl = dot(sf.lt.xy, N2);
+    float hl = max(sf.lt.z, 1e-9);
+
+    gE_n = sigma > 1e-9 ? min(int(data_texel(e.profile).x), u_point_limit + 1) : 0;
+    vec2 pts[HITS];
+    float half_width = 0.0;
+    for (int i = 0; i < gE_n; ++i) {
+        vec2 P = sigma * profile_point(e.profile, i);
+        pts[i] = P;
+        half_width = max(half_width, abs(P.x));
+        float t = (P.y - r.hA) / r.hB;
+        gE_u[i] = P.x - d0 - dd * t;
+        gE_k[i] = t;
+        gE_u[HITS + i] = P.x - dl * P.y / hl;
+        gE_k[HITS + i] = -P.y;
+    }
+    // the mouth: offsets where the profile dips below the base
+    gE_nm = 0;
+    for (int i = 0; i + 1 < gE_n; ++i) {
+        vec2 p = pts[i];
+        vec2 q = pts[i + 1];
+        if ((p.y < 0.0) != (q.y < 0.0) && gE_nm < HITS) {
+            float x = p.x + (q.x - p.x) * (-p.y) / (q.y - p.y);
+            int j = gE_nm;
+            while (j > 0 && gE_m[j - 1] > x) { gE_m[j] = gE_m[j - 1]; gE_m[HITS + j] = gE_m[HITS + j - 1]; --j; }
+            gE_m[j] = x;
+            gE_m[HITS + j] = x;
+            ++gE_nm;
+        }
+    }
+    for (int m = 0; m < gE_nm; ++m) gE_m[m] -= d0 + dd * t_base;  // view coordinate of a base point
+    gE_base[0] = t_base;
+    gE_base[1] = 0.0;
+
+    float lo = fp.lo;
+    float hi = fp.lo + fp.s;
+    // shadows other features cast (its own are found in the profile plane below): the visible point of
+    // the footprint's centre traced towards the light, once for the whole footprint
+    float ext = 1.0;
+#if VARIANT_SHADOWS
+    {
+        float key;
+        int w = envelope_winner(0, 0.0, key);
+        if (w != -2 && key <= cr.t_out + 1e-6) {
+            vec3 pos = vec3(r.o + key * r.d, r.hA + r.hB * key);
+            ext = external_lit(sf, pos, rec, fp.s + 0.1 * half_width);
+        }
+    }
+#endif
+    Material m_el = load_material(e.material);
+    Material m_base = base_material();
+    vec3 Nx = vec3(N2, 0.0);
+    float resolved = 0.0;
+    int nb = envelope_breaks(0, lo, hi);
+    float br[2 * HITS + 4];
+    for (int k = 0; k < nb; ++k) br[k] = gB[k];
+    for (int k = 0; k + 1 < nb; ++k) {
+        float a = br[k];
+        float b = br[k + 1];
+        if (b - a <= 0.0) continue;
+        float key;
+        int w = envelope_winner(0, 0.5 * (a + b), key);
+        if (w == -2) continue;
+        if (w == -1 && key > cr.t_out + 1e-6) continue;  // the base beyond this cell: not resolved here
+        float share = footprint_cdf(fp, b) - footprint_cdf(fp, a);
+        if (share <= 0.0) continue;
+        vec3 nt = vec3(0.0, 0.0, 1.0);
+        Material mat = m_base;
+        // the piece's ends on the boundary, in the profile plane (x across, h)
+        float ka;
+        float kb;
+        if (w >= 0) {
+            vec2 ed = pts[w + 1] - pts[w];
+            nt = normalize(-ed.y * Nx + vec3(0.0, 0.0, ed.x));
+            if (dot(nt, sf.dir) > 0.0) nt = -nt;
+            mat = m_el;
+            float ua = gE_u[w];
+            float ub = gE_u[w + 1];
+            ka = mix(gE_k[w], gE_k[w + 1], (a - ua) / (ub - ua));
+            kb = mix(gE_k[w], gE_k[w + 1], (b - ua) / (ub - ua));
+        } else {
+            ka = t_base;
+            kb = t_base;
+        }
+        vec2 Xa = vec2(d0 + a + dd * ka, r.hA + r.hB * ka);
+        vec2 Xb = vec2(d0 + b + dd * kb, r.hA + r.hB * kb);
+        float lit_part = share;
+#if VARIANT_SHADOWS
+        if (sf.lt.z <= 0.0) {
+            lit_part = 0.0;
+        } else {
+            // the delimiting points re-projected towards the light: the part of the piece the light meets
+            // first, in the element's own profile plane
+            float ca = Xa.x - dl * Xa.y / hl;
+            float cb = Xb.x - dl * Xb.y / hl;
+            lit_part = lit_share(w, ca, cb, a, b, fp);
+            lit_part *= ext;
+        }
+#endif
+        vec3 nw = world_normal(sf, nt);
+        vec3 c_lit = blinn_phong(mat, nw, sf.l, sf.view, 1.0);
+        vec3 c_dark = blinn_phong(mat, nw, sf.l, sf.view, 0.0);
+        acc += lit_part * c_lit + (share - min(lit_part, share)) * c_dark;
+        resolved += share;
+        float km = 0.5 * (ka + kb);
+        vec3 pos = vec3(r.o + 0.5 * (a + b) * N2 + km * r.d, r.hA + r.hB * km);
+        pick_offer(pick, share, pos, vec4(nt, w >= 0 ? float(rec) : -1.0));
+    }
+    return resolved;
+}
+
+// The antialiased colour of the fragment; the AOVs are those of its largest contribution.
+DetailHit detail_aa(SurfaceFrame sf, vec4 duv) {
+    Walk w = walk_begin(sf.uv, u_h_top, sf.dir, sf.kappa_dir);
+    float remain = 1.0;       // the share of the footprint still to cover
+    vec3 acc = vec3(0.0);
+    Pick pick;
+    pick.w = -1.0;
+    pick.pos = vec3(sf.uv, u_h_top);
+    pick.info = vec4(0.0, 0.0, 1.0, -1.0);
+    bool done[CONFIG_AA_SAMPLES];
+    vec4 last_sub[CONFIG_AA_SAMPLES];
+    for (int k = 0; k < CONFIG_AA_SAMPLES; ++k) {
+        done[k] = false;
+        last_sub[k] = vec4(0.0, 0.0, 1.0, -1.0);
+    }
+    int n_active = CONFIG_AA_SAMPLES;
+    int regioned[AA_REGIONED] = int[AA_REGIONED](-1, -1, -1, -1);
+    int n_regioned = 0;
+    bool reached = false;     // the centre ray reached the base: what is left is the base surface
+    vec3 end_pos = vec3(sf.uv, 0.0);
+    for (int it = 0; it < CONFIG_MAX_STEPS && remain > 1e-4; ++it) {
+        CellRay cr = walk_cell(w);
+        if (cr.left) break;
+        if (walk_below(cr)) {
+            // below everything: what is left met the base plane (on the cell's chord)
+            float tb = abs(cr.r.hB) > 1e-20 ? -cr.r.hA / cr.r.hB : cr.t_in;
+            reached = true;
+            end_pos = vec3(sf.uv + tb * sf.dir.xy, 0.0);
+            break;
+        }
+        vec4 c = cr.inside ? grid_cell(w.cell) : vec4(0.0);
+        if (walk_reaches(cr, c)) {
+            if (c.g < 0.5) {
+                // an empty cell: the rest of the footprint meets the base plane here, if the ray does
+                vec2 bt = height_range(cr.r, false);
+                if (bt.x < cr.t_out && bt.y > cr.t_in) {
+                    float tb = max(bt.x, cr.t_in);
+                    reached = true;
+                    end_pos = vec3(sf.uv + tb * sf.dir.xy, cr.r.hA + cr.r.hB * tb);
+                    break;
+                }
+            } else {
+                float got = -1.0;
+                bool isolated = (int(c.a) & CELL_ISOLATED) != 0;
+                if (isolated) {
+                    int rec = int(c.r);
+                    bool seen = false;
+                    for (int q = 0; q < n_regioned; ++q) seen = seen || regioned[q] == rec;
+                    if (seen) {
+                        // resolved where it was first met; what is left may meet the base in this cell
+                        got = 0.0;
+                        vec2 bt = height_range(cr.r, false);
+                        if (bt.x < cr.t_out && bt.y > cr.t_in) {
+                            float tb = max(bt.x, cr.t_in);
+                            reached = true;
+                            end_pos = vec3(sf.uv + tb * sf.dir.xy, cr.r.hA + cr.r.hB * tb);
+                            break;
+                        }
+                    } else {
+                        vec3 part = vec3(0.0);
+                        got = region_sample(sf, rec, cr, duv, part, pick);
+                        if (got >= 0.0) {
+                            acc += remain * part;
+                            remain *= max(1.0 - got, 0.0);
+                            if (n_regioned < AA_REGIONED) regioned[n_regioned++] = rec;
+                        }
+                    }
+                }
+                if (got < 0.0) {
+                    // supersampling: the samples still to resolve, evaluated in this cell
+                    vec3 part = vec3(0.0);
+                    int hits = 0;
+                    float share = remain / float(max(n_active, 1));
+                    for (int k = 0; k < CONFIG_AA_SAMPLES; ++k) {
+                        if (done[k]) continue;
+                        vec2 o = u_aa_offsets[k];
+                        Ray rk = cr.r;
+                        rk.o += o.x * duv.xy + o.y * duv.zw;
+                        vec4 info;
+                        float th = cell_first_hit(c, rk, cr.t_in, cr.t_out, sf.dir, last_sub[k], info);
+                        if (th >= BIG) continue;
+                        vec3 pos = vec3(rk.o + th * rk.d, rk.hA + rk.hB * th);
+                        DetailHit s = shade_point(sf, pos, info, shadow_lit(sf, pos, info));
+                        part += s.color;
+                        done[k] = true;
+                        ++hits;
+                        pick_offer(pick, share, pos, info);
+                    }
+                    if (hits > 0) {
+                        acc += share * part;
+                        remain *= float(n_active - hits) / float(n_active);
+                        n_active -= hits;
+                    }
+                }
+            }
+        }
+        if (!cr.inside) break;
+        walk_next(w, cr);
+    }
+    DetailHit hit;
+    hit.discard_fragment = false;
+    if (reached && remain > 1e-4) {
+        vec4 base = vec4(0.0, 0.0, 1.0, -1.0);
+        DetailHit b = shade_point(sf, end_pos, base, shadow_lit(sf, end_pos, base));
+        acc += remain * b.color;
+        pick_offer(pick, remain, end_pos, base);
+        remain = 0.0;
+    }
+    if (pick.w < 0.0) {
+        hit.discard_fragment = true;  // curved mesh: the ray left the surface before meeting anything
+        return hit;
+    }
+    hit = shade_point(sf, pick.pos, pick.info, 1.0);
+    hit.color = acc / max(1.0 - remain, 1e-6);
+    return hit;
+}
