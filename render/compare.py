@@ -15,7 +15,8 @@ From Python::
 Method names (:func:`parse_method`): ``path`` (point sampling), ``aa`` (the path shader's ``--aa``),
 ``ssN`` (the path shader with N stratified samples per pixel), ``reliefR`` (relief mapping at R², default
 512; ``-fsaa`` adds 2×2 supersampling, the paper's "4× FSAA"), ``geometryD`` (a displaced mesh of the
-R=D height map rendered by VTK in a subprocess). The reference is the path shader at ``reference_samples`` (64) samples per pixel; errors are mean FLIP (LDR, sRGB, 67 ppd).
+R=D height map rendered by VTK in a subprocess). The reference is the path shader at
+``reference_samples`` (64) samples per pixel; errors are mean FLIP (LDR, sRGB, 67 ppd).
 """
 
 from __future__ import annotations

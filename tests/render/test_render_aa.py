@@ -1,57 +1,155 @@
-"""``--aa``: section 5.7's supersampling branch (4 in-shader samples), against point sampling and a
-converged 64-sample reference."""
+"""``--aa`` (section 5.7): region sampling of isolated features and in-walk supersampling where CSG is
+needed, measured against point sampling and the converged reference (the point-sampling shader at 64
+stratified samples per pixel). Errors are mean FLIP over the pixels the mesh covers fully in every
+reference sample (the mesh silhouette is not the detail's to antialias)."""
 
 from __future__ import annotations
 
-import flip_evaluator
 import numpy as np
-from test_render_detail import SAMPLES
+import pytest
+from scipy.ndimage import binary_erosion
 
+from path_detail.encode.encoder import encode_scene
+from path_detail.encode.paths import parse_scene
 from path_detail.render.camera import orbit_camera
-from path_detail.render.detail import find_sidecar, load_detail
-from path_detail.render.image import linear_to_srgb
+from path_detail.render.compare import flip_error
+from path_detail.render.detail import as_detail, find_sidecar, load_detail
 from path_detail.render.mesh import load_mesh
 from path_detail.render.renderer import Renderer, RenderOptions
 
+from helpers import SAMPLES, line_path, scene_doc
 
-def _flip(ref, img):
-    a = linear_to_srgb(ref[..., :3]).astype(np.float32)
-    b = linear_to_srgb(img[..., :3]).astype(np.float32)
-    return float(flip_evaluator.evaluate(a, b, "LDR")[1])
+PLANE = SAMPLES / "plane.obj"
+LIGHT = (60.0, 50.0)
 
 
-def test_aa_beats_point_sampling_on_a_far_view(ctx, tmp_path, monkeypatch):
-    monkeypatch.setenv("PATH_DETAIL_CACHE", str(tmp_path))
-    mesh = load_mesh(SAMPLES / "plane.obj")
-    detail = load_detail(find_sidecar(mesh.source))  # bricks: many thin joints, aliased from afar
-    size = 48
-    cam = orbit_camera(mesh.centre, mesh.radius, (15.0, 90.0, 1.2), 35.0, (size, size))
+def _flip_interior(ref, img) -> float:
+    fmap = flip_error(ref.color, img.color)[1]
+    inside = binary_erosion(ref.color[..., 3] > 0.999, iterations=1)
+    assert inside.mean() > 0.3
+    return float(fmap[inside].mean())
+
+
+def _encoded(doc):
+    return as_detail(encode_scene(parse_scene(doc).scene).encoded)
+
+
+def _render(ctx, mesh, detail, view, size=48, light=LIGHT, **opts):
+    """Point sampling, --aa and the 64-sample reference of one view."""
+    cam = orbit_camera(mesh.centre, mesh.radius, view, 35.0, (size, size))
     frames = {}
     for name, aa, spp in (("point", False, 1), ("aa", True, 1), ("ref", False, 64)):
-        r = Renderer(mesh, (size, size), detail, RenderOptions(aa=aa), ctx=ctx)
-        frames[name] = r.render(cam, (60.0, 50.0), samples=spp)
-        if aa:
-            assert r.defines["VARIANT_AA"] == 1
+        r = Renderer(mesh, (size, size), detail, RenderOptions(aa=aa, **opts), ctx=ctx)
+        frames[name] = r.render(cam, light, samples=spp)
+        assert r.defines["VARIANT_AA"] == int(aa)
         r.release()
     for f in frames.values():
-        assert np.isfinite(f.color).all()
-    inside = frames["ref"].hit[..., 3] > 0
-    assert inside.all()  # the view is filled by the plane: only the detail can alias
-    assert _flip(frames["ref"].color, frames["aa"].color) < _flip(frames["ref"].color, frames["point"].color)
-    # the AOVs stay those of the pixel centre
-    np.testing.assert_array_equal(frames["aa"].hit[..., 2], frames["point"].hit[..., 2])
+        assert np.isfinite(f.color).all() and np.isfinite(f.hit).all()
+    return frames
+
+
+@pytest.fixture(scope="module")
+def bricks():
+    mesh = load_mesh(PLANE)
+    return mesh, load_detail(find_sidecar(mesh.source))
+
+
+@pytest.mark.parametrize("view", [(15.0, 90.0, 1.2), (15.0, 60.0, 1.6), (15.0, 10.0, 1.0)],
+                         ids=["far-top", "far-oblique", "grazing"])
+def test_aa_beats_point_sampling_on_far_and_grazing_views(ctx, bricks, view, tmp_path, monkeypatch):
+    monkeypatch.setenv("PATH_DETAIL_CACHE", str(tmp_path))
+    mesh, detail = bricks  # many thin joints, T junctions (supersampled) and isolated runs (regions)
+    f = _render(ctx, mesh, detail, view)
+    point = _flip_interior(f["ref"], f["point"])
+    aa = _flip_interior(f["ref"], f["aa"])
+    assert aa < 0.5 * point, (aa, point)
+
+
+def test_region_sampling_of_an_isolated_groove_is_near_the_reference(ctx):
+    # one long straight groove, no ends on the tile: every cell is isolated (HAS_CSG = 0), so every
+    # pixel is region sampled; from afar it is a couple of pixels wide
+    doc = scene_doc([line_path((-0.5, 0.47), (1.5, 0.53), caps="none", width=0.5)])
+    detail = _encoded(doc)
+    mesh = load_mesh(PLANE)
+    for light in (LIGHT, (100.0, 20.0)):  # the low light shadows part of the groove's far wall
+        f = _render(ctx, mesh, detail, (15.0, 60.0, 1.6), light=light)
+        r = Renderer(mesh, (8, 8), detail, RenderOptions(aa=True), ctx=ctx)
+        assert r.defines["HAS_CSG"] == 0
+        r.release()
+        aa = _flip_interior(f["ref"], f["aa"])
+        point = _flip_interior(f["ref"], f["point"])
+        assert aa < 0.002, (light, aa)
+        assert aa < 0.3 * point, (light, aa, point)
+
+
+def test_region_sampling_handles_protrusions_overhangs_and_one_sided_profiles(ctx):
+    mesh = load_mesh(PLANE)
+    for name in ("letters", "overhang", "one-sided", "curve"):
+        detail = load_detail(SAMPLES / f"{name}.paths.json")
+        f = _render(ctx, mesh, detail, (20.0, 50.0, 1.0), size=40)
+        aa = _flip_interior(f["ref"], f["aa"])
+        point = _flip_interior(f["ref"], f["point"])
+        assert aa < 0.6 * point, (name, aa, point)
+
+
+def test_aa_on_a_curved_mesh(ctx, tmp_path, monkeypatch):
+    monkeypatch.setenv("PATH_DETAIL_CACHE", str(tmp_path))
+    mesh = load_mesh(SAMPLES / "cylinder.obj")
+    detail = load_detail(find_sidecar(mesh.source))
+    f = _render(ctx, mesh, detail, (30.0, 25.0, 1.6), size=40)
+    assert _flip_interior(f["ref"], f["aa"]) < _flip_interior(f["ref"], f["point"])
 
 
 def test_aa_on_an_empty_scene_is_the_base_surface(ctx):
-    from path_detail.encode.encoder import encode_scene
-    from path_detail.encode.paths import parse_scene
-    from path_detail.render.detail import as_detail
-
-    from helpers import scene_doc
-
-    mesh = load_mesh(SAMPLES / "plane.obj")
-    detail = as_detail(encode_scene(parse_scene(scene_doc([])).scene).encoded)
+    mesh = load_mesh(PLANE)
+    detail = _encoded(scene_doc([]))
     cam = orbit_camera(mesh.centre, mesh.radius, (15.0, 60.0, 1.6), 35.0, (32, 32))
-    a = Renderer(mesh, (32, 32), detail, RenderOptions(aa=True), ctx=ctx).render(cam, (60.0, 50.0))
-    b = Renderer(mesh, (32, 32), detail, RenderOptions(), ctx=ctx).render(cam, (60.0, 50.0))
+    a = Renderer(mesh, (32, 32), detail, RenderOptions(aa=True), ctx=ctx).render(cam, LIGHT)
+    b = Renderer(mesh, (32, 32), detail, RenderOptions(), ctx=ctx).render(cam, LIGHT)
     np.testing.assert_allclose(a.color, b.color, atol=1e-4)
+
+
+def test_aa_aovs_are_its_largest_contribution(ctx, bricks):
+    mesh, detail = bricks
+    cam = orbit_camera(mesh.centre, mesh.radius, (15.0, 50.0, 0.8), 35.0, (48, 48))
+    a = Renderer(mesh, (48, 48), detail, RenderOptions(aa=True), ctx=ctx).render(cam, LIGHT)
+    p = Renderer(mesh, (48, 48), detail, RenderOptions(), ctx=ctx).render(cam, LIGHT)
+    # mostly the point sample's feature (they differ only where a pixel straddles an edge)
+    same = a.hit[..., 2] == p.hit[..., 2]
+    assert same.mean() > 0.85
+    assert np.isfinite(a.normal).all() and np.allclose(np.linalg.norm(a.normal[..., :3], axis=-1)[same], 1.0,
+                                                        atol=1e-3)
+
+
+def test_aa_samples_set_the_in_shader_supersamples(ctx):
+    # an X crossing is all CSG: the in-shader supersamples decide the quality there
+    mesh = load_mesh(PLANE)
+    detail = load_detail(SAMPLES / "crossing.paths.json")
+    cam = orbit_camera(mesh.centre, mesh.radius, (20.0, 60.0, 0.9), 35.0, (40, 40))
+    ref = Renderer(mesh, (40, 40), detail, RenderOptions(), ctx=ctx).render(cam, LIGHT, samples=64)
+    err = {}
+    for n in (1, 16):
+        r = Renderer(mesh, (40, 40), detail, RenderOptions(aa=True, aa_samples=n), ctx=ctx)
+        assert r.defines["CONFIG_AA_SAMPLES"] == n
+        err[n] = _flip_interior(ref, r.render(cam, LIGHT))
+        r.release()
+    assert err[16] < err[1]
+
+
+def test_aa_is_compiled_in_only_with_aa_and_adds_no_texture_memory(ctx, bricks):
+    mesh, detail = bricks
+    plain = Renderer(mesh, (8, 8), detail, RenderOptions(), ctx=ctx)
+    aa = Renderer(mesh, (8, 8), detail, RenderOptions(aa=True), ctx=ctx)
+    assert "u_aa_offsets" not in plain.program and "u_aa_offsets" in aa.program
+    assert "CONFIG_AA_SAMPLES" not in plain.defines
+    assert [(t.size, t.components, t.dtype) for t in plain._textures] == \
+        [(t.size, t.components, t.dtype) for t in aa._textures]
+    plain.release()
+    aa.release()
+
+
+def test_aa_stays_finite_at_one_degree_of_elevation(ctx, bricks):
+    mesh, detail = bricks
+    cam = orbit_camera(mesh.centre, mesh.radius, (37.0, 1.0, 1.0), 35.0, (32, 32))
+    f = Renderer(mesh, (32, 32), detail, RenderOptions(aa=True), ctx=ctx).render(cam, (200.0, 5.0))
+    assert np.isfinite(f.color).all() and (f.color[..., :3] >= 0).all()
