@@ -238,7 +238,7 @@ def compare(methods: MethodSet, specs: list[MethodSpec | str], camera: Camera, l
             reference_samples: int = REFERENCE_SAMPLES, frames: int = 5, warmup: int = 1) -> Comparison:
     """Render the reference and every method for one view, time them and measure their FLIP error.
 
-    A method that cannot run here (``aa`` before the renderer has it, ``geometry`` without an off-screen
+    A method that cannot run here (``geometry`` without an off-screen
     VTK) is listed in :attr:`Comparison.skipped` with its reason instead of failing the comparison.
     """
     from .geometry_baseline import GeometryUnavailable

@@ -56,9 +56,8 @@ def test_comparison_image_has_the_layout_size(methods, tmp_path):
     comp = compare(methods, ["path", "ss4", "relief64", "relief64-fsaa", "aa"], cam, (60.0, 50.0),
                    reference_samples=4, frames=1, warmup=0)
     names = [r.name for r in comp.results]
-    assert names[:4] == ["path (1 spp)", "path 4 spp", "relief 64²", "relief 64² 4x FSAA"]
-    if not methods.aa_available:  # said plainly, not silently dropped
-        assert any("antialiasing" in s for s in comp.skipped)
+    assert names == ["path (1 spp)", "path 4 spp", "relief 64²", "relief 64² 4x FSAA", "path --aa"]
+    assert not comp.skipped
     for r in comp.results:
         assert r.ms is not None and r.ms > 0
         assert 0.0 <= r.flip < 1.0

@@ -1,0 +1,172 @@
+"""What ``--aa`` buys and costs (section 5.7): FLIP and PSNR against the converged reference (the
+point-sampling shader at 64 stratified samples per pixel) and ms/frame, for point sampling, ``--aa`` and
+plain supersampling with 1, 2, 4 and 16 samples, at close, middle, far and grazing views of the samples.
+
+    python bench/aa_bench.py                        # the committed run: bench/results/aa.{md,json} + figure
+    python bench/aa_bench.py --size 128 -o /tmp/aa  # quicker
+
+Every time is the median of several frames after a warm-up (``ctx.finish()`` around each), and every
+ratio is between methods measured in the same run. FLIP is reported over the whole image and over the
+interior (pixels the mesh covers in every reference sample, eroded by one): ``--aa`` antialiases the
+detail, not the mesh silhouette, which plain supersampling also smooths. The figure
+``docs/images/aa-far.png`` puts point sampling, ``--aa`` and the reference side by side on a far view of
+the bricks (``render.compare``'s labelled composite).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+from rich.progress import Progress
+from scipy.ndimage import binary_erosion
+
+ROOT = Path(__file__).resolve().parents[1]
+SAMPLES = ROOT / "samples"
+
+#: (name, model, detail; None: the model's sidecar)
+SCENES = [
+    ("bricks", "plane.obj", "bricks.paths.json"),
+    ("crossing", "plane.obj", "crossing.paths.json"),
+    ("curve", "plane.obj", "curve.paths.json"),
+    ("letters", "plane.obj", "letters.paths.json"),
+    ("rings", "cylinder.obj", None),
+    ("scratches", "sphere.obj", None),
+]
+VIEWS = {"close": (20.0, 55.0, 0.55), "middle": (30.0, 40.0, 1.5), "far": (30.0, 35.0, 5.0),
+         "grazing": (30.0, 8.0, 1.5)}
+LIGHT = (60.0, 50.0)
+#: (label, --aa, samples per pixel)
+METHODS = [("point", False, 1), ("--aa", True, 1), ("ss1", False, 1), ("ss2", False, 2), ("ss4", False, 4),
+           ("ss16", False, 16)]
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--size", type=int, default=256)
+    ap.add_argument("--frames", type=int, default=3)
+    ap.add_argument("--reference-samples", type=int, default=64)
+    ap.add_argument("-o", "--output", type=Path, default=ROOT / "bench" / "results")
+    ap.add_argument("--figure", type=Path, default=ROOT / "docs" / "images" / "aa-far.png")
+    args = ap.parse_args()
+
+    from path_detail.render.camera import orbit_camera
+    from path_detail.render.compare import MethodSet, compare, flip_error, psnr, write_comparison
+    from path_detail.render.context import get_context, gl_renderer
+    from path_detail.render.detail import find_sidecar, load_detail
+    from path_detail.render.mesh import load_mesh
+    from path_detail.render.renderer import Renderer, RenderOptions
+
+    ctx = get_context()
+    size = (args.size, args.size)
+    rows = []
+    t0 = time.perf_counter()
+    with Progress() as progress:
+        task = progress.add_task("aa bench", total=len(SCENES) * len(VIEWS))
+        for name, model, det in SCENES:
+            mesh = load_mesh(SAMPLES / model)
+            detail = load_detail(SAMPLES / det if det else find_sidecar(mesh.source))
+            renderers = {aa: Renderer(mesh, size, detail, RenderOptions(aa=aa), ctx=ctx) for aa in (False, True)}
+            for view_name, view in VIEWS.items():
+                progress.update(task, description=f"{name} {view_name}")
+                cam = orbit_camera(mesh.centre, mesh.radius, view, 35.0, size)
+                ref = renderers[False].render(cam, LIGHT, samples=args.reference_samples)
+                inside = binary_erosion(ref.color[..., 3] > 0.999, iterations=1)
+                point_ms = None
+                for label, aa, spp in METHODS:
+                    r = renderers[aa]
+                    img = r.render(cam, LIGHT, samples=spp)
+                    ms = r.time(cam, LIGHT, frames=args.frames, warmup=1, samples_per_pixel=spp).ms_per_frame
+                    flip, fmap = flip_error(ref.color, img.color)
+                    point_ms = point_ms or ms
+                    rows.append({"scene": name, "view": view_name, "method": label, "ms": ms,
+                                 "ms_ratio": ms / point_ms, "flip": flip,
+                                 "flip_interior": float(fmap[inside].mean()) if inside.any() else None,
+                                 "psnr": psnr(ref.color, img.color),
+                                 "finite": bool(np.isfinite(img.color).all())})
+                progress.advance(task)
+            for r in renderers.values():
+                r.release()
+        # the README's side by side: a far view of the bricks
+        mesh = load_mesh(SAMPLES / "plane.obj")
+        detail = load_detail(SAMPLES / "bricks.paths.json")
+        methods = MethodSet(mesh, None, detail, (args.size, args.size))
+        cam = orbit_camera(mesh.centre, mesh.radius, (15.0, 60.0, 1.6), 35.0, (args.size, args.size))
+        comp = compare(methods, ["path", "aa", "ss4"], cam, LIGHT, reference_samples=args.reference_samples,
+                       frames=args.frames)
+        args.figure.parent.mkdir(parents=True, exist_ok=True)
+        write_comparison(args.figure, comp)
+        figure = {r.name: {"ms": r.ms, "flip": r.flip} for r in comp.results}
+        methods.release()
+
+    out = {"gl_renderer": gl_renderer(ctx), "size": args.size, "reference_samples": args.reference_samples,
+           "frames": args.frames, "light": list(LIGHT), "views": VIEWS, "seconds": round(time.perf_counter() - t0, 1),
+           "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()), "rows": rows, "figure": figure}
+    args.output.mkdir(parents=True, exist_ok=True)
+    (args.output / "aa.json").write_text(json.dumps(out, indent=2) + "\n")
+    (args.output / "aa.md").write_text(markdown(out))
+    print(markdown(out))
+    return 0
+
+
+def markdown(res: dict) -> str:
+    rows = res["rows"]
+    lines = [
+        "# `--aa` against point sampling and plain supersampling",
+        "",
+        f"`python bench/aa_bench.py` · {res['date']} · {res['size']}² · reference: point sampling at "
+        f"{res['reference_samples']} spp · light {res['light'][0]:g},{res['light'][1]:g} · "
+        f"GL: {res['gl_renderer']} · {res['seconds']:.0f} s",
+        "",
+        "ms ratio: ms/frame over point sampling's, same scene and view, same run. FLIP: mean over the image; "
+        "interior: over the pixels the mesh covers fully (the silhouette is not the detail's to antialias).",
+        "",
+        "## Summary (medians over scenes and views)",
+        "",
+        "| method | ms ratio | FLIP | FLIP interior | PSNR dB |",
+        "|---|---|---|---|---|",
+    ]
+    for label, _, _ in METHODS:
+        sel = [r for r in rows if r["method"] == label]
+        lines.append(f"| {label} | {statistics.median(r['ms_ratio'] for r in sel):.2f} | "
+                     f"{statistics.median(r['flip'] for r in sel):.4f} | "
+                     f"{statistics.median(r['flip_interior'] for r in sel if r['flip_interior'] is not None):.4f} | "
+                     f"{statistics.median(r['psnr'] for r in sel):.1f} |")
+    lines += ["", "## Where `--aa` stands per view", "",
+              "| scene | view | --aa ms ratio | --aa FLIP int. | point | ss2 | ss4 | ss16 | --aa beats |",
+              "|---|---|---|---|---|---|---|---|---|"]
+    for name in dict.fromkeys(r["scene"] for r in rows):
+        for view in res["views"]:
+            by = {r["method"]: r for r in rows if r["scene"] == name and r["view"] == view}
+            if "--aa" not in by:
+                continue
+            a = by["--aa"]["flip_interior"]
+            beats = [m for m in ("point", "ss2", "ss4", "ss16") if by[m]["flip_interior"] > a]
+            lines.append(f"| {name} | {view} | {by['--aa']['ms_ratio']:.2f} | {a:.4f} | "
+                         + " | ".join(f"{by[m]['flip_interior']:.4f} ({by[m]['ms_ratio']:.1f}×)"
+                                      for m in ("point", "ss2", "ss4", "ss16"))
+                         + f" | {', '.join(beats) or '—'} |")
+    lines += ["", "## Every row", "", "| scene | view | method | ms | ms ratio | FLIP | FLIP interior | PSNR dB |",
+              "|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        fi = "—" if r["flip_interior"] is None else f"{r['flip_interior']:.4f}"
+        lines.append(f"| {r['scene']} | {r['view']} | {r['method']} | {r['ms']:.1f} | {r['ms_ratio']:.2f} | "
+                     f"{r['flip']:.4f} | {fi} | {r['psnr']:.1f} |")
+    if not all(r["finite"] for r in rows):
+        lines += ["", "**Some image had NaN or Inf.**"]
+    fig = res["figure"]
+    lines += ["", "## The README figure (`docs/images/aa-far.png`, bricks, far view)", ""]
+    base = next((v["ms"] for k, v in fig.items() if k.startswith("path (1")), None)
+    for k, v in fig.items():
+        ratio = f" ({v['ms'] / base:.2f}× point sampling)" if base else ""
+        lines.append(f"- {k}: FLIP {v['flip']:.4f}, {v['ms']:.1f} ms{ratio}")
+    return "\n".join(lines) + "\n"
+
+
+if __name__ == "__main__":
+    sys.exit(main())
