@@ -42,6 +42,10 @@ wins over the presentation attribute on the same element)
                       ``#rrggbb`` / ``#rgb`` (sRGB, converted to linear diffuse; specular and shininess
                       are paths.json's defaults; the material's id is the lowercase ``#rrggbb``).
     ``data-caps``     ``both`` (default), ``start``, ``end`` or ``none``.
+    ``data-profile-points``  the exact profile, ``offset,height`` pairs in user units (heights negative
+                      below the base), as ``path-detail vectorize --svg`` writes it: it then gives the
+                      profile, width and depth, and ``data-profile`` / ``data-depth`` / ``stroke-width``
+                      are not used for them.
 
 Profiles (:data:`PROFILES`) are defined at full width 1 (offsets in [-0.5, 0.5]) with max ``|height|``
 0.5, so a path gets ``width`` = its stroke width in UV and ``depth = 2 · data-depth · width``: the
@@ -63,6 +67,8 @@ entities (``<!ENTITY``) are refused, as the standard library parser would expand
 
 from __future__ import annotations
 
+import hashlib
+import json
 import math
 import re
 import xml.etree.ElementTree as ET
@@ -211,6 +217,7 @@ class _Reader:
         self.warnings: list[str] = []
         self.counts: dict[str, int] = {}
         self.profiles: set[str] = set()
+        self.exact_profiles: dict[str, list[list[float]]] = {}
         self.materials: dict[str, dict[str, Any]] = {}
 
     def document(self) -> dict[str, Any]:
@@ -218,6 +225,7 @@ class _Reader:
         if self.materials:
             doc["materials"] = dict(sorted(self.materials.items()))
         doc["profiles"] = {k: {"points": [list(p) for p in PROFILES[k]]} for k in sorted(self.profiles)}
+        doc["profiles"].update({k: {"points": v} for k, v in sorted(self.exact_profiles.items())})
         doc["paths"] = self.paths
         return doc
 
@@ -260,7 +268,7 @@ class _Reader:
             width = _length(sw, "stroke-width", self.view) * math.sqrt(det) / self.view[2]
             if not width > 0:
                 raise _Bad(f"stroke-width: must be > 0 (got {sw!r})")
-        attrs = self.attributes(styles, width)
+        attrs = self.attributes(styles, width, math.sqrt(det) / self.view[2])
         base = el.get("id") or f"{tag}[{n}]"
         kept = 0
         for k, (start, segs, closed) in enumerate(subpaths):
@@ -281,7 +289,43 @@ class _Reader:
             self.paths.append({"id": pid, "start": p0, "segments": out, "closed": closed, **attrs})
             self.labels.append(where)
 
-    def attributes(self, styles: list[ET.Element], width: float) -> dict[str, Any]:
+    def attributes(self, styles: list[ET.Element], width: float, uv_per_unit: float) -> dict[str, Any]:
+        points = _prop(styles, "data-profile-points")
+        if points is not None:
+            out = self.exact_profile(points, uv_per_unit)
+        else:
+            out = self.builtin_profile(styles, width)
+        caps = _prop(styles, "data-caps") or "both"
+        if caps not in _CAPS:
+            raise _Bad(f"data-caps: expected one of {', '.join(_CAPS)} (got {caps!r})")
+        out["caps"] = caps
+        material = _material(_prop(styles, "data-material"))
+        if material is not None:
+            self.materials[material[0]] = material[1]
+            out["material"] = material[0]
+        return out
+
+    def exact_profile(self, text: str, uv_per_unit: float) -> dict[str, Any]:
+        """``data-profile-points``: the profile itself, ``offset,height`` pairs in user units (heights
+        negative below the base), as ``vectorize --svg`` writes it; wins over ``data-profile`` and
+        ``data-depth`` and over ``stroke-width`` for the width."""
+        try:
+            pts = np.array([[float(v) for v in pair.split(",")] for pair in text.replace(";", " ").split()])
+        except ValueError:
+            raise _Bad(f"data-profile-points: expected 'offset,height' pairs (got {text[:40]!r})") from None
+        if pts.ndim != 2 or pts.shape[1] != 2 or len(pts) < 2 or not np.isfinite(pts).all():
+            raise _Bad("data-profile-points: expected at least two finite 'offset,height' pairs")
+        pts = pts * uv_per_unit
+        w = 2.0 * float(np.abs(pts[:, 0]).max())
+        d = 2.0 * float(np.abs(pts[:, 1]).max())
+        if not (w > 0 and d > 0):
+            raise _Bad("data-profile-points: the profile has no width or no depth")
+        norm = [[round(float(x) / w, 9), round(float(h) / d, 9)] for x, h in pts]
+        key = "svg-" + hashlib.sha1(json.dumps(norm).encode()).hexdigest()[:10]
+        self.exact_profiles[key] = norm
+        return {"profile": key, "width": w, "depth": d}
+
+    def builtin_profile(self, styles: list[ET.Element], width: float) -> dict[str, Any]:
         profile = _prop(styles, "data-profile") or DEFAULT_PROFILE
         if profile not in PROFILES:
             raise _Bad(f"data-profile: unknown profile {profile!r} (built-in: {', '.join(PROFILES)})")
@@ -292,16 +336,8 @@ class _Reader:
             raise _Bad(f"data-depth: not a number ({raw!r})") from None
         if not (frac > 0 and math.isfinite(frac)):
             raise _Bad(f"data-depth: must be > 0 (got {raw!r})")
-        caps = _prop(styles, "data-caps") or "both"
-        if caps not in _CAPS:
-            raise _Bad(f"data-caps: expected one of {', '.join(_CAPS)} (got {caps!r})")
         self.profiles.add(profile)
-        out: dict[str, Any] = {"profile": profile, "width": width, "depth": frac * width / PROFILE_DEPTH, "caps": caps}
-        material = _material(_prop(styles, "data-material"))
-        if material is not None:
-            self.materials[material[0]] = material[1]
-            out["material"] = material[0]
-        return out
+        return {"profile": profile, "width": width, "depth": frac * width / PROFILE_DEPTH}
 
     def segments(self, start, segs, m, where: str) -> list[dict[str, Any]]:
         out: list[dict[str, Any]] = []

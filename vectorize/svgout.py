@@ -7,7 +7,8 @@ nearest built-in profile (``v``, ``u``, ``box`` for grooves; ``ridge``, ``letter
 by the RMS difference of the normalized shapes), ``data-depth`` its depth as a fraction of the full width,
 ``data-material`` the material's diffuse colour as ``#rrggbb`` (or ``default``) and ``data-caps``.
 The exact fitted profile rides along in ``data-profile-points`` (``offset,height`` pairs in pixels, feature
-heights negative below the base); the reader ignores it, but nothing is lost for a later round trip.
+heights negative below the base); the reader takes the profile, width and depth from it, so a round trip
+through Inkscape keeps the exact profiles (delete the attribute to fall back on ``data-profile``).
 """
 
 from __future__ import annotations

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import OpenImageIO as oiio
+import pytest
 from conftest import clean
 
 from path_detail.encode.svg import read_svg
@@ -59,3 +60,27 @@ def test_overlay_image(tmp_path) -> None:
     assert (img.spec().width, img.spec().height, img.spec().nchannels) == (384, 384, 3)
     px = img.get_pixels(oiio.UINT8)
     assert (px[..., 0] > 200).any()  # the drawn paths
+
+
+def test_svg_round_trip_keeps_the_exact_profiles(tmp_path) -> None:
+    # data-profile-points carries the fitted profile: read back, each path's scaled profile is the same
+    case, h = clean("bricks")
+    res = pipeline.vectorize_heights(h)
+    path = tmp_path / "b.svg"
+    svgout.write(path, res)
+    back = read_svg(path).scene
+    assert len(back.paths) == len(res.doc["paths"])
+    for a, b in zip(back.paths, res.doc["paths"], strict=True):
+        got = np.array(back.profiles[a.profile].points) * [a.width, a.depth]
+        want = np.array(res.doc["profiles"][b["profile"]]["points"]) * [b["width"], b["depth"]]
+        assert np.allclose(got, want, atol=2e-6), (a.id, got, want)
+
+
+def test_svg_profile_points_must_be_pairs(tmp_path) -> None:
+    from path_detail.encode.paths import InputError
+
+    bad = tmp_path / "bad.svg"
+    bad.write_text('<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 10 10">'
+                   '<path d="M 1 5 L 9 5" stroke-width="1" data-profile-points="-0.5,0 0,x 0.5,0"/></svg>')
+    with pytest.raises(InputError, match="data-profile-points"):
+        read_svg(bad)
