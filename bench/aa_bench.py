@@ -3,7 +3,7 @@ point-sampling shader at 64 stratified samples per pixel) and ms/frame, for poin
 plain supersampling with 1, 2, 4 and 16 samples, at close, middle, far and grazing views of the samples.
 
     python bench/aa_bench.py                        # the committed run: bench/results/aa.{md,json} + figure
-    python bench/aa_bench.py --size 128 -o /tmp/aa  # quicker
+    python bench/aa_bench.py --size 256 -o /tmp/aa  # larger (slow on llvmpipe: the sphere)
 
 Every time is the median of several frames after a warm-up (``ctx.finish()`` around each), and every
 ratio is between methods measured in the same run. FLIP is reported over the whole image and over the
@@ -48,8 +48,8 @@ METHODS = [("point", False, 1), ("--aa", True, 1), ("ss1", False, 1), ("ss2", Fa
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--size", type=int, default=256)
-    ap.add_argument("--frames", type=int, default=3)
+    ap.add_argument("--size", type=int, default=128)
+    ap.add_argument("--frames", type=int, default=2)
     ap.add_argument("--reference-samples", type=int, default=64)
     ap.add_argument("-o", "--output", type=Path, default=ROOT / "bench" / "results")
     ap.add_argument("--figure", type=Path, default=ROOT / "docs" / "images" / "aa-far.png")

@@ -174,50 +174,79 @@ float region_sample(SurfaceFrame sf, int rec, CellRay cr, vec4 duv, inout vec3 a
     Element e = load_element(rec);
     float t_base = -r.hA / r.hB;
     vec2 xref = r.o + clamp(t_base, cr.t_in, min(cr.t_out, 0.5 * BIG)) * r.d;
-    Frame f = element_frame(e, xref);
-    // an end within reach: the travel of the rays down to the deepest point plus the footprint along T
-    float reach = 0.5 * (abs(dot(duv.xy, f.T)) + abs(dot(duv.zw, f.T)))
-                + length(r.d) * max((u_h_min - r.hA) / r.hB, 0.0);
-    if (min(distance(f.c, e.p0), distance(f.c, e.p2)) <= reach) return -1.0;
-    float sigma = perturbation_scale(e.perturbation, f.s);
-    vec2 N2 = vec2(-f.T.y, f.T.x);
-    float d0 = dot(r.o - f.c, N2);
-    float dd = dot(r.d, N2);
-    Footprint fp = footprint_across(duv, N2);
-    // the light in the profile plane (travelling up towards it): dl across, hl up
-    float dl = dot(sf.lt.xy, N2);
+    // the frame at the centre ray's base crossing, then (curved / perturbed elements) again at the
+    // centre ray's visible point, as point sampling refines it
     float hl = max(sf.lt.z, 1e-9);
-
-    gE_n = sigma > 1e-9 ? min(int(data_texel(e.profile).x), u_point_limit + 1) : 0;
+    Frame f;
+    float sigma;
+    vec2 N2;
+    float d0;
+    float dd;
+    Footprint fp;
+    float dl;
+    float half_width;
     vec2 pts[HITS];
-    float half_width = 0.0;
-    for (int i = 0; i < gE_n; ++i) {
-        vec2 P = sigma * profile_point(e.profile, i);
-        pts[i] = P;
-        half_width = max(half_width, abs(P.x));
-        float t = (P.y - r.hA) / r.hB;
-        gE_u[i] = P.x - d0 - dd * t;
-        gE_k[i] = t;
-        gE_u[HITS + i] = P.x - dl * P.y / hl;
-        gE_k[HITS + i] = -P.y;
-    }
-    // the mouth: offsets where the profile dips below the base
-    gE_nm = 0;
-    for (int i = 0; i + 1 < gE_n; ++i) {
-        vec2 p = pts[i];
-        vec2 q = pts[i + 1];
-        if ((p.y < 0.0) != (q.y < 0.0) && gE_nm < HITS) {
-            float x = p.x + (q.x - p.x) * (-p.y) / (q.y - p.y);
-            int j = gE_nm;
-            while (j > 0 && gE_m[j - 1] > x) { gE_m[j] = gE_m[j - 1]; gE_m[HITS + j] = gE_m[HITS + j - 1]; --j; }
-            gE_m[j] = x;
-            gE_m[HITS + j] = x;
-            ++gE_nm;
+    int passes = 1;
+#if HAS_QUADRATIC || HAS_PERTURBATION
+    if (e.quad || e.perturbation >= 0) passes = 3;
+#endif
+    for (int pass = 0; pass < passes; ++pass) {
+        f = element_frame(e, xref);
+        if (pass == 0) {
+            // an end within reach: the rays' travel down to the deepest point plus the footprint along T
+            float reach = 0.5 * (abs(dot(duv.xy, f.T)) + abs(dot(duv.zw, f.T)))
+                        + length(r.d) * max((u_h_min - r.hA) / r.hB, 0.0);
+            if (min(distance(f.c, e.p0), distance(f.c, e.p2)) <= reach) return -1.0;
+        }
+        sigma = perturbation_scale(e.perturbation, f.s);
+        N2 = vec2(-f.T.y, f.T.x);
+        d0 = dot(r.o - f.c, N2);
+        dd = dot(r.d, N2);
+        fp = footprint_across(duv, N2);
+        // the light in the profile plane (travelling up towards it): dl across, hl up
+        dl = dot(sf.lt.xy, N2);
+
+        gE_n = sigma > 1e-9 ? min(int(data_texel(e.profile).x), u_point_limit + 1) : 0;
+        half_width = 0.0;
+        for (int i = 0; i < gE_n; ++i) {
+            vec2 P = sigma * profile_point(e.profile, i);
+            pts[i] = P;
+            half_width = max(half_width, abs(P.x));
+            float t = (P.y - r.hA) / r.hB;
+            gE_u[i] = P.x - d0 - dd * t;
+            gE_k[i] = t;
+            gE_u[HITS + i] = P.x - dl * P.y / hl;
+            gE_k[HITS + i] = -P.y;
+        }
+        // the mouth: offsets where the profile dips below the base
+        gE_nm = 0;
+        for (int i = 0; i + 1 < gE_n; ++i) {
+            vec2 p = pts[i];
+            vec2 q = pts[i + 1];
+            if ((p.y < 0.0) != (q.y < 0.0) && gE_nm < HITS) {
+                float x = p.x + (q.x - p.x) * (-p.y) / (q.y - p.y);
+                int j = gE_nm;
+                while (j > 0 && gE_m[j - 1] > x) {
+                    gE_m[j] = gE_m[j - 1];
+                    gE_m[HITS + j] = gE_m[HITS + j - 1];
+                    --j;
+                }
+                gE_m[j] = x;
+                gE_m[HITS + j] = x;
+                ++gE_nm;
+            }
+        }
+        for (int m = 0; m < gE_nm; ++m) gE_m[m] -= d0 + dd * t_base;  // view coordinate of a base point
+        gE_base[0] = t_base;
+        gE_base[1] = 0.0;
+        if (pass + 1 < passes) {
+            float key;
+            if (envelope_winner(0, 0.0, key) < 0) break;  // the centre sees the base: its frame stands
+            vec2 x2 = r.o + key * r.d;
+            if (distance(x2, xref) < 1e-7) break;
+            xref = x2;
         }
     }
-    for (int m = 0; m < gE_nm; ++m) gE_m[m] -= d0 + dd * t_base;  // view coordinate of a base point
-    gE_base[0] = t_base;
-    gE_base[1] = 0.0;
 
     float lo = fp.lo;
     float hi = fp.lo + fp.s;

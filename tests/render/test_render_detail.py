@@ -8,7 +8,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from render_reference import reference, shadowed
 
 from path_detail.encode.encoder import encode_scene
 from path_detail.encode.paths import parse_scene
@@ -16,6 +15,7 @@ from path_detail.encode.solid import Solid
 from path_detail.render.camera import direction, orbit_camera
 from path_detail.render.detail import as_detail
 from path_detail.render.mesh import load_mesh
+from path_detail.render.reference_image import reference, shadowed
 from path_detail.render.renderer import Renderer, RenderOptions
 
 from helpers import line_path, scene_doc

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from render_reference import plane_rays
 
 from path_detail.encode.encoder import encode_scene
 from path_detail.encode.paths import parse_scene
@@ -13,6 +12,7 @@ from path_detail.render.camera import direction, orbit_camera
 from path_detail.render.detail import as_detail
 from path_detail.render.mesh import load_mesh
 from path_detail.render.reference import reference_solid, shade, shadowed, trace
+from path_detail.render.reference_image import plane_rays
 from path_detail.render.renderer import Renderer, RenderOptions
 
 from helpers import SAMPLES, line_path, scene_doc

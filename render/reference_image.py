@@ -1,6 +1,9 @@
-"""CPU reference images for the shader tests: the lead's point-membership solid (``encode.solid``), a fine
-march along each pixel's ray and bisection. Plane mesh only (``samples/plane.obj``: world ``x = 2u − 1``,
-``z = 1 − 2v``, ``y`` = height; one texture unit is 2 world units along u, v and h).
+"""The CPU reference's camera images (tests only, but real code): per pixel of a :class:`Camera` looking
+at ``samples/plane.obj`` (world ``x = 2u − 1``, ``z = 1 − 2v``, ``y`` = height; one texture unit is 2
+world units along u, v and h), the ray marched finely through the solid of ``docs/geometry.md`` and
+bisected to its surface: the hit height, the hit point and the feature id, the AOVs the shader writes
+(``--aov depth,feature``); :func:`shadowed` for §5.6. The shading of a hit is
+:func:`path_detail.render.reference.shade`.
 
 Shares no intersection code with the shader: rays come from :class:`path_detail.render.camera.Camera`,
 membership from :class:`path_detail.encode.solid.Solid`.
@@ -13,7 +16,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from path_detail.encode.solid import Solid
-from path_detail.render.camera import Camera
+
+from .camera import Camera
 
 PLANE_SCALE = 2.0  # world units per texture unit (u, v and h) on samples/plane.obj
 
