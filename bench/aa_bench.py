@@ -41,6 +41,7 @@ SCENES = [
 VIEWS = {"close": (20.0, 55.0, 0.55), "middle": (30.0, 40.0, 1.5), "far": (30.0, 35.0, 5.0),
          "grazing": (30.0, 8.0, 1.5)}
 LIGHT = (60.0, 50.0)
+FIGURE_VIEW = (15.0, 60.0, 1.6)  # the bricks from afar: joints one or two pixels wide at 256²
 #: (label, --aa, samples per pixel)
 METHODS = [("point", False, 1), ("--aa", True, 1), ("ss1", False, 1), ("ss2", False, 2), ("ss4", False, 4),
            ("ss16", False, 16)]
@@ -53,6 +54,9 @@ def main() -> int:
     ap.add_argument("--reference-samples", type=int, default=64)
     ap.add_argument("-o", "--output", type=Path, default=ROOT / "bench" / "results")
     ap.add_argument("--figure", type=Path, default=ROOT / "docs" / "images" / "aa-far.png")
+    ap.add_argument("--figure-size", type=int, default=256)
+    ap.add_argument("--figure-only", action="store_true", help="Only the README figure (into the existing "
+                    "aa.json / aa.md).")
     args = ap.parse_args()
 
     from path_detail.render.camera import orbit_camera
@@ -67,8 +71,8 @@ def main() -> int:
     rows = []
     t0 = time.perf_counter()
     with Progress() as progress:
-        task = progress.add_task("aa bench", total=len(SCENES) * len(VIEWS))
-        for name, model, det in SCENES:
+        task = progress.add_task("aa bench", total=0 if args.figure_only else len(SCENES) * len(VIEWS))
+        for name, model, det in [] if args.figure_only else SCENES:
             mesh = load_mesh(SAMPLES / model)
             detail = load_detail(SAMPLES / det if det else find_sidecar(mesh.source))
             renderers = {aa: Renderer(mesh, size, detail, RenderOptions(aa=aa), ctx=ctx) for aa in (False, True)}
@@ -95,18 +99,25 @@ def main() -> int:
         # the README's side by side: a far view of the bricks
         mesh = load_mesh(SAMPLES / "plane.obj")
         detail = load_detail(SAMPLES / "bricks.paths.json")
-        methods = MethodSet(mesh, None, detail, (args.size, args.size))
-        cam = orbit_camera(mesh.centre, mesh.radius, (15.0, 60.0, 1.6), 35.0, (args.size, args.size))
+        fsize = (args.figure_size, args.figure_size)
+        methods = MethodSet(mesh, None, detail, fsize)
+        cam = orbit_camera(mesh.centre, mesh.radius, FIGURE_VIEW, 35.0, fsize)
         comp = compare(methods, ["path", "aa", "ss4"], cam, LIGHT, reference_samples=args.reference_samples,
                        frames=args.frames)
         args.figure.parent.mkdir(parents=True, exist_ok=True)
         write_comparison(args.figure, comp)
         figure = {r.name: {"ms": r.ms, "flip": r.flip} for r in comp.results}
+        figure["size"] = args.figure_size
         methods.release()
 
-    out = {"gl_renderer": gl_renderer(ctx), "size": args.size, "reference_samples": args.reference_samples,
-           "frames": args.frames, "light": list(LIGHT), "views": VIEWS, "seconds": round(time.perf_counter() - t0, 1),
-           "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()), "rows": rows, "figure": figure}
+    if args.figure_only:
+        out = json.loads((args.output / "aa.json").read_text())
+        out["figure"] = figure
+    else:
+            out = {"gl_renderer": gl_renderer(ctx), "size": args.size, "reference_samples": args.reference_samples,
+               "frames": args.frames, "light": list(LIGHT), "views": VIEWS,
+               "seconds": round(time.perf_counter() - t0, 1),
+               "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()), "rows": rows, "figure": figure}
     args.output.mkdir(parents=True, exist_ok=True)
     (args.output / "aa.json").write_text(json.dumps(out, indent=2) + "\n")
     (args.output / "aa.md").write_text(markdown(out))
@@ -159,8 +170,9 @@ def markdown(res: dict) -> str:
                      f"{r['flip']:.4f} | {fi} | {r['psnr']:.1f} |")
     if not all(r["finite"] for r in rows):
         lines += ["", "**Some image had NaN or Inf.**"]
-    fig = res["figure"]
-    lines += ["", "## The README figure (`docs/images/aa-far.png`, bricks, far view)", ""]
+    fig = dict(res["figure"])
+    fsize = fig.pop("size", res["size"])
+    lines += ["", f"## The README figure (`docs/images/aa-far.png`, bricks from afar, {fsize}², same run)", ""]
     base = next((v["ms"] for k, v in fig.items() if k.startswith("path (1")), None)
     for k, v in fig.items():
         ratio = f" ({v['ms'] / base:.2f}× point sampling)" if base else ""
