@@ -199,7 +199,9 @@ float cell_first_hit(vec4 c, Ray r, float t_in, float t_out, vec3 dir, inout vec
 #if HAS_QUADRATIC || HAS_PERTURBATION
     if (pieces > 0 && cell_needs_refine(c)) {
         float len = (bb - ba) * length(dir.xy) * float(max(u_grid_size.x, u_grid_size.y));
-        pieces = clamp(int(ceil(len * float(PIECES_PER_CELL))), 1, 2 * PIECES_PER_CELL);
+        // twice as many below about 6 degrees of elevation, where a piece's ray runs far along the curve
+        int per_cell = abs(dir.z) < 0.1 ? 2 * PIECES_PER_CELL : PIECES_PER_CELL;
+        pieces = clamp(int(ceil(len * float(per_cell))), 1, 2 * per_cell);
     }
 #endif
     for (int pc = 0; pc < pieces && t_hit >= BIG; ++pc) {
@@ -215,7 +217,8 @@ float cell_first_hit(vec4 c, Ray r, float t_in, float t_out, vec3 dir, inout vec
         // frames are taken halfway to the new hit, so a hit that flips between two facets settles
         // instead of oscillating)
         float t_ref2 = t_hit;
-        for (int pass = 0; pass < REFINE_PASSES && refine && t_hit < BIG; ++pass) {
+        int passes = abs(dir.z) < 0.1 ? 2 * REFINE_PASSES : REFINE_PASSES;  // grazing: the frames move more
+        for (int pass = 0; pass < passes && refine && t_hit < BIG; ++pass) {
             vec4 info2;
             bool unused;
             t_ref2 = pass == 0 ? t_hit : 0.5 * (t_ref2 + t_hit);

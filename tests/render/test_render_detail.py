@@ -25,10 +25,6 @@ W, D = 0.02, 0.015
 H_TOL = 1e-4  # texture units: hit heights agree this closely...
 H_AGREE = 0.995  # ...on at least this fraction of the pixels
 ID_AGREE = 0.995  # feature ids, as the issue asks (edges of facets may pick a neighbour)
-# Known limit, kept visible: a perturbed *curved* element seen at grazing angles. The shader takes each
-# element as locally straight with a constant profile scale (section 5.2) per quarter cell and refines at
-# the hit; the reference evaluates the exact frame and sigma(s) at every point. Here ~99.2% agree.
-RELAXED = {("sine_curve", "grazing"): 0.99}
 
 PROFILES = {
     "v": {"points": [[-W, 0.0], [0.0, -D], [W, 0.0]]},
@@ -122,7 +118,7 @@ def test_shader_matches_reference(ctx, plane, name, view):
     assert covered.sum() > 0.5 * covered.size
     assert (ref.h[covered] < -1e-6).any() or (ref.h[covered] > 1e-6).any(), "the view misses the feature"
     worst = dh[covered].max()
-    assert h_ok >= RELAXED.get((name, view), H_AGREE), f"{name}/{view}: heights agree on {h_ok:.4f}, worst {worst:.2e}"
+    assert h_ok >= H_AGREE, f"{name}/{view}: heights agree on {h_ok:.4f}, worst {worst:.2e}"
     assert id_ok >= ID_AGREE, f"{name}/{view}: feature ids agree on {id_ok:.4f}"
 
 
