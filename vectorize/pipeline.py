@@ -427,6 +427,9 @@ def _document(paths: list[FittedPath], width: int, height: int, opts: Options,
         signs.append(fp.sign)
         widths.append(w)
         peaks.append(pk)
+    samples = [fp.measured.samples for fp in paths]
+    widths = profiles.shrink(widths, samples, signs)
+    peaks = profiles.shrink(peaks, samples, signs)
     clusters = profiles.cluster(shapes, signs)
     prof_doc: dict[str, Any] = {}
     for k, cl in enumerate(clusters):

@@ -178,6 +178,7 @@ def measure(segs: list[Seg], residual: np.ndarray, sign: float, half_width: floa
     if tp is not None:  # rescale each sample to sigma = 1
         rows = np.stack([np.interp(offs * g, offs, r, left=0.0, right=0.0) / g for r, g in zip(rows, sg, strict=True)])
     prof = np.median(rows, axis=0)
+    prof = prof - local_base(offs, prof, half_width)
     i0 = int(np.argmax(np.where(centre, prof, -np.inf)))
     peak = float(prof[i0])
     if not peak > 0:
@@ -193,6 +194,20 @@ def measure(segs: list[Seg], residual: np.ndarray, sign: float, half_width: floa
     right = _crossing(offs, prof, hi, +1, eps)
     blur = BLUR_PX / float(np.mean(sg)) if tp is not None else BLUR_PX
     return Measured(offs, prof, left, right, peak, tp, int(keep.sum()), blur)
+
+
+def local_base(offs: np.ndarray, prof: np.ndarray, half_width: float) -> np.ndarray:
+    """What is left of the base surface in a cross-section: the line through the medians of its two
+    tails (beyond 1.6 half-widths + 1 px either side), zero where a tail is too short. The map-wide base
+    estimate follows an uneven base only over its window; this takes out the rest at each path."""
+    edge = 1.6 * half_width + 1.0
+    left = offs < -edge
+    right = offs > edge
+    if left.sum() < 2 or right.sum() < 2:
+        return np.zeros_like(prof)
+    xl, yl = float(np.median(offs[left])), float(np.median(prof[left]))
+    xr, yr = float(np.median(offs[right])), float(np.median(prof[right]))
+    return yl + (yr - yl) * (offs - xl) / (xr - xl)
 
 
 def _crossing(offs: np.ndarray, prof: np.ndarray, i: int, side: int, eps: float) -> float:
@@ -315,6 +330,36 @@ class Cluster:
 
 
 GRID = np.linspace(-2.0, 2.0, 161)
+
+
+#: shrinkage of a path's width and depth toward its sign's typical value: a path measured on n samples
+#: (px along it) moves by SHRINK_SAMPLES / (n + SHRINK_SAMPLES) of the way, if within SHRINK_GATE of it
+SHRINK_SAMPLES = 48
+SHRINK_GATE = 0.15
+
+
+def shrink(values: list[float], samples: list[int], signs: list[float]) -> list[float]:
+    """Widths (or depths) of short paths, pulled toward the sample-weighted median of the paths of the
+    same sign. A short brick joint between two junctions keeps few cross-sections, and its own stretch of
+    a noisy, uneven base biases them (the spread of the sections does not show a bias, so the weight is
+    by length, a prior worth ``SHRINK_SAMPLES`` px of path). Values further than ``SHRINK_GATE`` from the
+    median are real differences and stay; within it, short paths' real differences are flattened too (a
+    48 px path keeps half of its difference)."""
+    out = list(values)
+    for sign in set(signs):
+        idx = [i for i, s in enumerate(signs) if s == sign]
+        if len(idx) < 3:
+            continue
+        v = np.array([values[i] for i in idx])
+        n = np.array([max(samples[i], 1) for i in idx], dtype=float)
+        order = np.argsort(v)
+        cum = np.cumsum(n[order])
+        ref = float(v[order][np.searchsorted(cum, 0.5 * cum[-1])])
+        for i in idx:
+            if ref > 0 and abs(values[i] / ref - 1.0) < SHRINK_GATE:
+                k = SHRINK_SAMPLES / (max(samples[i], 1) + SHRINK_SAMPLES)
+                out[i] = values[i] + k * (ref - values[i])
+    return out
 
 
 def equivalent_width(m: Measured) -> float:

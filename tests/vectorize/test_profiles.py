@@ -53,3 +53,24 @@ def test_measure_a_straight_groove() -> None:
     m = pr.measure([seg], res.astype(np.float32), -1.0, 3.0, [])
     assert abs(m.peak - 0.01) < 1e-3 and m.taper is None  # sampling blunts the tip; the polyline fit undoes it
     assert abs(m.right - m.left - 6.0) < 0.8
+
+
+def test_local_base_takes_out_a_tilted_offset_beside_the_feature() -> None:
+    offs = np.linspace(-12, 12, 97)
+    v = np.where(np.abs(offs) < 3, 1.0 - np.abs(offs) / 3, 0.0)
+    tilted = v + 0.2 + 0.01 * offs
+    assert np.allclose(tilted - pr.local_base(offs, tilted, 3.0), v, atol=1e-9)
+    # a section too narrow for tails on both sides is left alone
+    assert not pr.local_base(offs[:10], tilted[:10], 3.0).any()
+
+
+def test_shrink_moves_short_paths_toward_the_typical_value_and_keeps_real_differences() -> None:
+    values = [6.0, 6.0, 6.0, 5.2, 3.0]
+    samples = [160, 160, 160, 40, 40]
+    out = pr.shrink(values, samples, [-1.0] * 5)
+    assert out[:3] == values[:3]
+    assert 5.2 < out[3] < 6.0 and abs(out[3] - (5.2 + 48 / 88 * 0.8)) < 1e-9
+    assert out[4] == 3.0  # 50 % off: a different feature, not noise
+    # a long path moves little; another sign is its own pool
+    assert pr.shrink([6.0, 6.0, 6.0, 5.4], [160, 160, 160, 480], [-1.0] * 4)[3] < 5.5
+    assert pr.shrink([6.0, 5.4], [160, 40], [-1.0, 1.0]) == [6.0, 5.4]

@@ -66,9 +66,8 @@ def test_noisy(name: str, base: str) -> None:
         assert m["hausdorff_px"] <= 2.0
     else:  # every stroke is found as well, but a terrace's rounded edge can add a faint false ridge
         assert m["truth_to_found_px"] <= 0.25 and m["paths"] <= m["paths_truth"] + 1
-    # the typical path within 10 %; the worst (a short brick joint on an undulating base) within 20 %
-    assert m["width_error_median"] <= 0.10 and m["depth_error_median"] <= 0.10
-    assert m["width_error_max"] <= 0.20 and m["depth_error_max"] <= 0.20
+    # every path within 10 % (short paths lean on the typical width and depth: profiles.shrink)
+    assert m["width_error_max"] <= 0.10 and m["depth_error_max"] <= 0.10
     assert m["segments_ratio"] <= 1.5
 
 
