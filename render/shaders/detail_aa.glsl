@@ -325,6 +325,14 @@ float region_sample(SurfaceFrame sf, int rec, CellRay cr, vec4 duv, inout vec3 a
     return resolved;
 }
 
+// Whether the centre ray crosses the base plane h = 0 within the cell, and where (pos).
+bool base_crossing(SurfaceFrame sf, CellRay cr, out vec3 pos) {
+    vec2 bt = height_range(cr.r, false);
+    float tb = max(bt.x, cr.t_in);
+    pos = vec3(sf.uv + tb * sf.dir.xy, cr.r.hA + cr.r.hB * tb);
+    return bt.x < cr.t_out && bt.y > cr.t_in;
+}
+
 // The antialiased colour of the fragment; the AOVs are those of its largest contribution.
 DetailHit detail_aa(SurfaceFrame sf, vec4 duv) {
     Walk w = walk_begin(sf.uv, u_h_top, sf.dir, sf.kappa_dir);
@@ -359,11 +367,10 @@ DetailHit detail_aa(SurfaceFrame sf, vec4 duv) {
         if (walk_reaches(cr, c)) {
             if (c.g < 0.5) {
                 // an empty cell: the rest of the footprint meets the base plane here, if the ray does
-                vec2 bt = height_range(cr.r, false);
-                if (bt.x < cr.t_out && bt.y > cr.t_in) {
-                    float tb = max(bt.x, cr.t_in);
+                vec3 pos;
+                if (base_crossing(sf, cr, pos)) {
                     reached = true;
-                    end_pos = vec3(sf.uv + tb * sf.dir.xy, cr.r.hA + cr.r.hB * tb);
+                    end_pos = pos;
                     break;
                 }
             } else {
@@ -376,11 +383,10 @@ DetailHit detail_aa(SurfaceFrame sf, vec4 duv) {
                     if (seen) {
                         // resolved where it was first met; what is left may meet the base in this cell
                         got = 0.0;
-                        vec2 bt = height_range(cr.r, false);
-                        if (bt.x < cr.t_out && bt.y > cr.t_in) {
-                            float tb = max(bt.x, cr.t_in);
+                        vec3 pos;
+                        if (base_crossing(sf, cr, pos)) {
                             reached = true;
-                            end_pos = vec3(sf.uv + tb * sf.dir.xy, cr.r.hA + cr.r.hB * tb);
+                            end_pos = pos;
                             break;
                         }
                     } else {
