@@ -104,6 +104,15 @@ def _compare(frame, ref):
     return covered, h_ok, id_ok, dh
 
 
+def _assert_edge_only(h_shader, h_ref, bad, label):
+    from scipy.ndimage import maximum_filter, minimum_filter
+
+    lo = minimum_filter(h_ref, size=3, mode="nearest")
+    hi = maximum_filter(h_ref, size=3, mode="nearest")
+    off = bad & ((h_shader < lo - 2 * H_TOL) | (h_shader > hi + 2 * H_TOL))
+    assert not off.any(), f"{label}: {int(off.sum())} pixel(s) off the reference away from its edges"
+
+
 @pytest.mark.parametrize("view", list(VIEWS))
 @pytest.mark.parametrize("name", list(CATALOGUE))
 def test_shader_matches_reference(ctx, plane, name, view):
@@ -119,6 +128,10 @@ def test_shader_matches_reference(ctx, plane, name, view):
     assert (ref.h[covered] < -1e-6).any() or (ref.h[covered] > 1e-6).any(), "the view misses the feature"
     worst = dh[covered].max()
     assert h_ok >= H_AGREE, f"{name}/{view}: heights agree on {h_ok:.4f}, worst {worst:.2e}"
+    # elsewhere (the few pixels left), the shader sits on an edge the reference also has within a pixel:
+    # its height is one of the reference's 3x3 neighbourhood (an edge moved by under a pixel, not a wrong
+    # surface)
+    _assert_edge_only(frame.hit[..., 0], ref.h, covered & (dh >= H_TOL), f"{name}/{view}")
     assert id_ok >= ID_AGREE, f"{name}/{view}: feature ids agree on {id_ok:.4f}"
 
 
