@@ -127,3 +127,17 @@ def test_compare_writes_a_labelled_composite(tmp_path, monkeypatch):
     assert len(names) == 2
     res = _run(SAMPLES / "plane.obj", "--compare", "nonsense", "-o", tmp_path / "x.png")
     assert res.exit_code == 2 and "Traceback" not in res.output
+
+
+def test_render_aa_samples_set_the_shader_and_plain_samples_the_passes(tmp_path, monkeypatch):
+    monkeypatch.setenv("PATH_DETAIL_CACHE", str(tmp_path / "cache"))
+    for extra, aa, samples in ((["--aa"], True, 4), (["--aa", "--samples", "2"], True, 2),
+                               (["--samples", "4"], False, 4)):
+        rep = tmp_path / "r.json"
+        res = _run(SAMPLES / "plane.obj", "-o", tmp_path / "p.png", "--size", "24x24", "--frames", "1",
+                   "--warmup", "0", "--report", rep, *extra)
+        assert res.exit_code == 0, res.output
+        report = json.loads(rep.read_text())
+        assert report["aa"] is aa and report["samples"] == samples
+        assert report["defines"]["VARIANT_AA"] == int(aa)
+        assert report["defines"].get("CONFIG_AA_SAMPLES") == (samples if aa else None)
