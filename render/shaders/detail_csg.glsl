@@ -112,16 +112,20 @@ void element_intervals(int slot, Element e, int rec, Frame f, Ray r) {
         vec4 i0 = vec4(normalize(cn[k].x * Nx + vec3(0.0, 0.0, cn[k].y)), float(rec));
         vec4 i1 = vec4(normalize(cn[k + 1].x * Nx + vec3(0.0, 0.0, cn[k + 1].y)), float(rec));
 #if HAS_PROTRUSION
-        vec2 a = iv; vec4 a0 = i0; vec4 a1 = i1;
-        clip_interval(a, a0, a1, above, base_info, base_info);
-        push_raw(slot, true, a, a0, a1);
+        if (u_h_top > 0.0) {  // (the generic variant on a scene without additions: nothing to add)
+            vec2 a = iv; vec4 a0 = i0; vec4 a1 = i1;
+            clip_interval(a, a0, a1, above, base_info, base_info);
+            push_raw(slot, true, a, a0, a1);
+        }
 #endif
         vec2 s = iv; vec4 s0 = i0; vec4 s1 = i1;
         clip_interval(s, s0, s1, below, base_info, base_info);
         push_raw(slot, false, s, s0, s1);
     }
 #if HAS_PROTRUSION
-    // the subtraction wedge: above the base, over the groove's mouth O = { x : inside(x, 0-) }
+    // the subtraction wedge: above the base, over the groove's mouth O = { x : inside(x, 0-) }; it only
+    // removes additions, so a scene without any (h_top = 0, the generic variant) skips it
+    if (u_h_top <= 0.0) return;
     float ox[HITS];
     int no = 0;
     p = first;

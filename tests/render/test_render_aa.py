@@ -153,3 +153,18 @@ def test_aa_stays_finite_at_one_degree_of_elevation(ctx, bricks):
     cam = orbit_camera(mesh.centre, mesh.radius, (37.0, 1.0, 1.0), 35.0, (32, 32))
     f = Renderer(mesh, (32, 32), detail, RenderOptions(aa=True), ctx=ctx).render(cam, (200.0, 5.0))
     assert np.isfinite(f.color).all() and (f.color[..., :3] >= 0).all()
+
+
+@pytest.mark.parametrize("name", ["bricks", "letters", "crossing", "curve"])
+def test_aa_specialized_and_generic_give_the_same_pixels(ctx, name):
+    mesh = load_mesh(PLANE)
+    detail = load_detail(SAMPLES / f"{name}.paths.json")
+    cam = orbit_camera(mesh.centre, mesh.radius, (20.0, 50.0, 1.0), 35.0, (48, 48))
+    a = Renderer(mesh, (48, 48), detail, RenderOptions(aa=True), ctx=ctx)
+    b = Renderer(mesh, (48, 48), detail, RenderOptions(aa=True, generic=True), ctx=ctx)
+    assert a.defines != b.defines
+    fa, fb = a.render(cam, LIGHT), b.render(cam, LIGHT)
+    np.testing.assert_allclose(fa.color, fb.color, atol=1e-5)
+    np.testing.assert_array_equal(fa.hit[..., 2], fb.hit[..., 2])
+    a.release()
+    b.release()
