@@ -309,12 +309,27 @@ def _label(res: Result) -> list[str]:
     return [res.name, ms, kb, flip]
 
 
+def figure_over(canvas: np.ndarray, dpi: int = 100):
+    """A matplotlib figure of exactly the pixels of ``canvas`` ``(H, W, 3) uint8`` with it drawn
+    pixel for pixel, for text on top: ``(figure, axes)`` in pixel coordinates, y down."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    total_h, total_w = canvas.shape[:2]
+    fig = Figure(figsize=(total_w / dpi, total_h / dpi), dpi=dpi)
+    FigureCanvasAgg(fig)
+    ax = fig.add_axes((0, 0, 1, 1))
+    ax.imshow(canvas, interpolation="nearest", extent=(0, total_w, total_h, 0))
+    ax.set_xlim(0, total_w)
+    ax.set_ylim(total_h, 0)
+    ax.axis("off")
+    return fig, ax
+
+
 def comparison_image(comp: Comparison, insets: bool = True) -> np.ndarray:
     """The figure as ``(H, W, 3) uint8`` sRGB: reference then methods left to right, each labelled with its
     name, ms/frame, texture bytes and FLIP error; under each, zoomed insets of the two windows where the
     methods differ most from the reference (marked on the panels)."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
     from matplotlib.patches import Rectangle
 
     panels = [comp.reference, *comp.results]
@@ -334,14 +349,8 @@ def comparison_image(comp: Comparison, insets: bool = True) -> np.ndarray:
         for j, (y, x) in enumerate(windows):
             zoom = _crop_zoom(srgb, y, x, side, ins)
             canvas[h + lab: h + lab + ins, k * w + j * ins: k * w + (j + 1) * ins] = zoom
-    dpi = 100
-    fig = Figure(figsize=(total_w / dpi, total_h / dpi), dpi=dpi)
-    FigureCanvasAgg(fig)
-    ax = fig.add_axes((0, 0, 1, 1))
-    ax.imshow(canvas, interpolation="nearest", extent=(0, total_w, total_h, 0))
-    ax.set_xlim(0, total_w)
-    ax.set_ylim(total_h, 0)
-    ax.axis("off")
+    fig, ax = figure_over(canvas)
+    dpi = fig.dpi
     line = lab / LABEL_LINES
     font = max(4.0, line * 0.72 * 72 / dpi)
     colours = ("#ffcc33", "#33ccff")

@@ -27,7 +27,6 @@ adds a third), the material index one R8 texture (nearest, no mip-maps): :attr:`
 from __future__ import annotations
 
 import hashlib
-import statistics
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -40,7 +39,7 @@ from .context import get_context, gl_renderer
 from .detail import cache_dir
 from .mesh import Material, MeshData
 from .program import build_program
-from .renderer import Frame, RenderOptions, Timing, mesh_vertex_array, read_frame
+from .renderer import Frame, RenderOptions, Timing, mesh_vertex_array, read_frame, time_frames
 
 #: the published step counts are 16-32 linear and 6-8 binary; these are the defaults
 LINEAR_STEPS = 24
@@ -326,18 +325,7 @@ class ReliefRenderer:
         """Median ms per frame over ``frames`` draws after ``warmup``, ``ctx.finish()`` around each (the
         supersampled variant draws ``k² ×`` the pixels in one pass; the downsample is not timed)."""
         self.set_scene(camera, light)
-        for _ in range(warmup):
-            self.draw()
-            self.ctx.finish()
-        samples = []
-        for _ in range(max(frames, 1)):
-            self.ctx.finish()
-            t0 = time.perf_counter()
-            self.draw()
-            self.ctx.finish()
-            samples.append((time.perf_counter() - t0) * 1e3)
-        return Timing(frames=len(samples), warmup=warmup, ms_per_frame=statistics.median(samples),
-                      ms_all=samples)
+        return time_frames(self.ctx, self.draw, self.draw, frames, warmup)
 
     def release(self) -> None:
         _parking(self.ctx).use()

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import statistics
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import moderngl
@@ -193,21 +194,14 @@ class Renderer:
         (a frame of ``samples_per_pixel`` > 1 is that many draws)."""
         offsets = subpixel_offsets(samples_per_pixel) if samples_per_pixel > 1 else [(0.0, 0.0)]
         self.set_scene(camera, light)
-        for _ in range(warmup):
-            self.draw()
-            self.ctx.finish()
-        samples = []
-        for _ in range(max(frames, 1)):
-            self.ctx.finish()
-            t0 = time.perf_counter()
+
+        def frame() -> None:
             for jitter in offsets:
                 if len(offsets) > 1:
                     self.set_scene(camera, light, jitter)
                 self.draw()
-            self.ctx.finish()
-            samples.append((time.perf_counter() - t0) * 1e3)
-        return Timing(frames=len(samples), warmup=warmup, ms_per_frame=statistics.median(samples),
-                      ms_all=samples)
+
+        return time_frames(self.ctx, self.draw, frame, frames, warmup)
 
     @property
     def gl_renderer(self) -> str:
@@ -220,6 +214,23 @@ class Renderer:
         for obj in (*self._textures, *self._targets, self._depth, self.fbo, self.vao, self._vbo,
                     self._ibo, self.program):
             obj.release()
+
+
+def time_frames(ctx: moderngl.Context, warm: Callable[[], None], frame: Callable[[], None], frames: int,
+                warmup: int) -> Timing:
+    """Median ms of ``frame()`` over ``frames`` calls after ``warmup`` calls of ``warm()``, with
+    ``ctx.finish()`` around each."""
+    for _ in range(warmup):
+        warm()
+        ctx.finish()
+    samples = []
+    for _ in range(max(frames, 1)):
+        ctx.finish()
+        t0 = time.perf_counter()
+        frame()
+        ctx.finish()
+        samples.append((time.perf_counter() - t0) * 1e3)
+    return Timing(frames=len(samples), warmup=warmup, ms_per_frame=statistics.median(samples), ms_all=samples)
 
 
 def subpixel_offsets(n: int) -> list[tuple[float, float]]:

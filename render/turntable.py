@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from .camera import orbit_camera
-from .compare import MethodSet, MethodSpec, parse_method, write_srgb8
+from .compare import MethodSet, MethodSpec, figure_over, parse_method, write_srgb8
 from .image import linear_to_srgb
 
 VIDEO_SUFFIXES = (".mp4", ".mov", ".mkv")
@@ -67,23 +67,14 @@ class TurntableInfo:
 
 def _labelled_row(images: list[np.ndarray], labels: list[str]) -> np.ndarray:
     """Images ``(H, W, 3) uint8`` side by side with a one-line label strip above each."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
     h, w = images[0].shape[:2]
     strip = max(10, w // 20)
     total_w, total_h = w * len(images), h + strip
     canvas = np.full((total_h, total_w, 3), 24, dtype=np.uint8)
     for k, img in enumerate(images):
         canvas[strip:, k * w:(k + 1) * w] = img
-    dpi = 100
-    fig = Figure(figsize=(total_w / dpi, total_h / dpi), dpi=dpi)
-    FigureCanvasAgg(fig)
-    ax = fig.add_axes((0, 0, 1, 1))
-    ax.imshow(canvas, interpolation="nearest", extent=(0, total_w, total_h, 0))
-    ax.set_xlim(0, total_w)
-    ax.set_ylim(total_h, 0)
-    ax.axis("off")
+    fig, ax = figure_over(canvas)
+    dpi = fig.dpi
     for k, text in enumerate(labels):
         ax.text(k * w + 3, strip * 0.55, text, color="white", fontsize=max(4.0, strip * 0.7 * 72 / dpi),
                 va="center", ha="left")

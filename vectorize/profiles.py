@@ -183,15 +183,7 @@ def measure(segs: list[Seg], residual: np.ndarray, sign: float, half_width: floa
     peak = float(prof[i0])
     if not peak > 0:
         return None
-    eps = EDGE_FRACTION * peak
-    lo = i0
-    while lo > 0 and prof[lo - 1] > eps:
-        lo -= 1
-    hi = i0
-    while hi < len(offs) - 1 and prof[hi + 1] > eps:
-        hi += 1
-    left = _crossing(offs, prof, lo, -1, eps)
-    right = _crossing(offs, prof, hi, +1, eps)
+    left, right = _extent(offs, prof, i0, EDGE_FRACTION * peak)
     blur = BLUR_PX / float(np.mean(sg)) if tp is not None else BLUR_PX
     return Measured(offs, prof, left, right, peak, tp, int(keep.sum()), blur)
 
@@ -208,6 +200,17 @@ def local_base(offs: np.ndarray, prof: np.ndarray, half_width: float) -> np.ndar
     xl, yl = float(np.median(offs[left])), float(np.median(prof[left]))
     xr, yr = float(np.median(offs[right])), float(np.median(prof[right]))
     return yl + (yr - yl) * (offs - xl) / (xr - xl)
+
+
+def _extent(offs: np.ndarray, prof: np.ndarray, i0: int, eps: float) -> tuple[float, float]:
+    """Where the section around its peak ``i0`` falls to ``eps`` on either side (interpolated)."""
+    lo = i0
+    while lo > 0 and prof[lo - 1] > eps:
+        lo -= 1
+    hi = i0
+    while hi < len(offs) - 1 and prof[hi + 1] > eps:
+        hi += 1
+    return _crossing(offs, prof, lo, -1, eps), _crossing(offs, prof, hi, +1, eps)
 
 
 def _crossing(offs: np.ndarray, prof: np.ndarray, i: int, side: int, eps: float) -> float:
@@ -402,15 +405,7 @@ def cluster_profile(cl: Cluster, points: int, blur: float = 0.0) -> np.ndarray:
     positive: a polyline with ends at 0, of the fewest points (3 up to ``points``) whose fit is within
     ``MODEL_SLACK`` of the best (extra knots only where the shape needs them, not for noise in the tails)."""
     y = cl.shape
-    i0 = int(np.argmax(y))
-    lo = i0
-    while lo > 0 and y[lo - 1] > EDGE_FRACTION:
-        lo -= 1
-    hi = i0
-    while hi < len(y) - 1 and y[hi + 1] > EDGE_FRACTION:
-        hi += 1
-    left = _crossing(GRID, y, lo, -1, EDGE_FRACTION)
-    right = _crossing(GRID, y, hi, +1, EDGE_FRACTION)
+    left, right = _extent(GRID, y, int(np.argmax(y)), EDGE_FRACTION)
     fits = [fit_polyline(GRID, y, left, right, n, blur) for n in range(3, max(3, int(points)) + 1)]
     errs = [polyline_rms(f, GRID, y, blur) for f in fits]
     best = min(errs)

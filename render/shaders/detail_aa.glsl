@@ -365,8 +365,13 @@ DetailHit detail_aa(SurfaceFrame sf, vec4 duv) {
         }
         vec4 c = cr.inside ? grid_cell(w.cell) : vec4(0.0);
         if (walk_reaches(cr, c)) {
-            if (c.g < 0.5) {
-                // an empty cell: the rest of the footprint meets the base plane here, if the ray does
+            bool isolated = c.g >= 0.5 && (int(c.a) & CELL_ISOLATED) != 0;
+            int rec = int(c.r);
+            bool seen = false;
+            for (int q = 0; isolated && q < n_regioned; ++q) seen = seen || regioned[q] == rec;
+            if (c.g < 0.5 || seen) {
+                // an empty cell, or one whose element was resolved where it was first met: the rest of
+                // the footprint meets the base plane here, if the ray does
                 vec3 pos;
                 if (base_crossing(sf, cr, pos)) {
                     reached = true;
@@ -375,28 +380,13 @@ DetailHit detail_aa(SurfaceFrame sf, vec4 duv) {
                 }
             } else {
                 float got = -1.0;
-                bool isolated = (int(c.a) & CELL_ISOLATED) != 0;
                 if (isolated) {
-                    int rec = int(c.r);
-                    bool seen = false;
-                    for (int q = 0; q < n_regioned; ++q) seen = seen || regioned[q] == rec;
-                    if (seen) {
-                        // resolved where it was first met; what is left may meet the base in this cell
-                        got = 0.0;
-                        vec3 pos;
-                        if (base_crossing(sf, cr, pos)) {
-                            reached = true;
-                            end_pos = pos;
-                            break;
-                        }
-                    } else {
-                        vec3 part = vec3(0.0);
-                        got = region_sample(sf, rec, cr, duv, part, pick);
-                        if (got >= 0.0) {
-                            acc += remain * part;
-                            remain *= max(1.0 - got, 0.0);
-                            if (n_regioned < AA_REGIONED) regioned[n_regioned++] = rec;
-                        }
+                    vec3 part = vec3(0.0);
+                    got = region_sample(sf, rec, cr, duv, part, pick);
+                    if (got >= 0.0) {
+                        acc += remain * part;
+                        remain *= max(1.0 - got, 0.0);
+                        if (n_regioned < AA_REGIONED) regioned[n_regioned++] = rec;
                     }
                 }
                 if (got < 0.0) {
