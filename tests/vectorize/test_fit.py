@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from path_detail.vectorize import fit
@@ -57,19 +57,33 @@ def test_closed_circle() -> None:
     assert np.abs(r - 30).max() < 0.5
 
 
-@settings(max_examples=25, deadline=None)
-@given(st.lists(st.tuples(st.floats(-40, 40), st.floats(-40, 40)), min_size=3, max_size=3),
-       st.floats(0.2, 1.0))
-def test_always_within_tolerance_and_connected(ctrl, tol) -> None:
-    p0, c, p2 = (np.array(v) + 50 for v in ctrl)
-    if np.linalg.norm(p2 - p0) < 5:
-        return
+@st.composite
+def _quads(draw):
+    """A quadratic Bézier ``(p0, c, p2)``: chord 8-80 px in any direction, the control point up to 0.3 chords
+    along it and 0.6 across from its middle (lines included), so that most curves bend no tighter than a
+    stroke's width; the rest are left to ``assume`` in the test."""
+    length = draw(st.floats(8.0, 80.0))
+    angle = draw(st.floats(-np.pi, np.pi))
+    along, across = draw(st.floats(-0.3, 0.3)), draw(st.floats(-0.6, 0.6))
+    mid = np.array([draw(st.floats(40.0, 60.0)), draw(st.floats(40.0, 60.0))])
+    d = np.array([np.cos(angle), np.sin(angle)])
+    n = np.array([-d[1], d[0]])
+    return mid - 0.5 * length * d, mid + length * (along * d + across * n), mid + 0.5 * length * d
+
+
+def _min_radius(p0, c, p2) -> float:
     t = np.linspace(0, 1, 200)[:, None]
     d1 = 2 * (1 - t) * (c - p0) + 2 * t * (p2 - c)
     d2 = 2 * (p0 - 2 * c + p2)
-    radius = np.linalg.norm(d1, axis=1) ** 3 / np.maximum(np.abs(d1[:, 0] * d2[1] - d1[:, 1] * d2[0]), 1e-12)
-    if radius.min() < 5.0:  # tighter than a stroke's width: that is a corner, not a curve
-        return
+    cross = np.abs(d1[:, 0] * d2[1] - d1[:, 1] * d2[0])
+    return float((np.linalg.norm(d1, axis=1) ** 3 / np.maximum(cross, 1e-12)).min())
+
+
+@settings(max_examples=25, deadline=None)
+@given(_quads(), st.floats(0.2, 1.0))
+def test_always_within_tolerance_and_connected(quad, tol) -> None:
+    p0, c, p2 = quad
+    assume(_min_radius(p0, c, p2) >= 5.0)  # tighter than a stroke's width: that is a corner, not a curve
     p = _resample(_quad(p0, c, p2, 400))
     segs = fit.fit_chain(p, tol)
     assert fit.distances(segs, p, 0.02).max() <= tol + 0.05

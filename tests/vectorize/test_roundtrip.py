@@ -2,8 +2,8 @@
 
 Clean maps are the reference solid's surface (``encode.solid.height_map``, supersampled), with centrelines
 at sub-pixel positions; noisy maps add a tilted, uneven or two-level base, Gaussian noise (5 % of the
-depth) and 8-bit quantization. Junction and end recall/precision are counted over the whole suite (a
-case has only 4-20 of them, so one miss would be a large fraction of a case).
+depth) and 8-bit quantization. The bounds are the README's figures with a hair of margin (the constants
+below); junctions and ends are counted over the whole suite, where recall and precision must both be 1.
 
 Print the table with ``pytest tests/vectorize/test_roundtrip.py -s -q`` (``-k table``).
 """
@@ -38,37 +38,52 @@ def _run(case: synth.Case, h: np.ndarray) -> dict:
     return m
 
 
+# The bounds the tests hold: the README's figures (README.md "Vectorizer", vectorize/README.md "Measured"),
+# each a hair above the worst case measured today (in brackets), so that a regression shows.
+CLEAN_CHAMFER_PX = 0.10  # [0.096, letters]
+NOISY_CHAMFER_PX = 0.17  # [0.162, cracks-tilt]
+CLEAN_HAUSDORFF_PX = 1.35  # [1.30, cracks: a crack's tip]
+NOISY_HAUSDORFF_PX = 1.8  # [1.76, cracks-tilt]
+CLEAN_SIZE_ERROR = 0.064  # widths and depths, every path [0.062, straight: the deepest of 4 grooves]
+NOISY_SIZE_ERROR = 0.098  # [0.096, bricks-uneven: a short joint's width]
+NOISY_SIZE_ERROR_MEDIAN = 0.065  # [0.063, cracks-tilt]
+
+
+def _check_structure(m: dict) -> None:
+    """What the README claims for every case: as many paths as the truth, segment counts equal to the
+    truth's, quadratics exactly where it is curved."""
+    assert m["paths"] == m["paths_truth"]
+    assert (m["lines"], m["quadratics"]) == (m["lines_truth"], m["quadratics_truth"])
+
+
 @pytest.mark.parametrize("name", CLEAN)
 def test_clean(name: str) -> None:
     case, h = clean(name)
     m = _run(case, h)
-    assert m["chamfer_px"] <= 0.25
-    assert m["hausdorff_px"] <= 2.0
-    assert m["width_error_max"] <= 0.10
-    assert m["depth_error_max"] <= 0.10
-    assert m["paths"] == m["paths_truth"]
-    assert m["segments_ratio"] <= 1.5
-    # quadratics where the truth is curved, lines where it is straight
-    if not case.curved:
-        assert m["quadratics"] == 0
-    else:
-        assert m["quadratics"] >= 1
+    assert m["chamfer_px"] <= CLEAN_CHAMFER_PX
+    assert m["hausdorff_px"] <= CLEAN_HAUSDORFF_PX
+    assert m["width_error_max"] <= CLEAN_SIZE_ERROR
+    assert m["depth_error_max"] <= CLEAN_SIZE_ERROR
+    _check_structure(m)
+    assert (m["quadratics"] > 0) == case.curved
     # at least as accurate as the baseline
-    assert m["chamfer_px"] <= m["baseline"]["chamfer_px"] + 0.02
+    assert m["chamfer_px"] <= m["baseline"]["chamfer_px"]
 
 
 @pytest.mark.parametrize("name,base", NOISY)
 def test_noisy(name: str, base: str) -> None:
+    """Tilted, undulating and two-level ("levels") bases alike: a terrace's rounded edge could leave a faint
+    false ridge (vectorize/README.md, weak spots), which the path count and Chamfer would show; today the
+    weak-side rule removes it in both levels cases, so they are held to the same bounds."""
     case, h = noisy(name, base)
     m = _run(case, h)
-    if base != "levels":
-        assert m["chamfer_px"] <= 0.5
-        assert m["hausdorff_px"] <= 2.0
-    else:  # every stroke is found as well, but a terrace's rounded edge can add a faint false ridge
-        assert m["truth_to_found_px"] <= 0.25 and m["paths"] <= m["paths_truth"] + 1
-    # every path within 10 % (short paths lean on the typical width and depth: profiles.shrink)
-    assert m["width_error_max"] <= 0.10 and m["depth_error_max"] <= 0.10
-    assert m["segments_ratio"] <= 1.5
+    assert m["chamfer_px"] <= NOISY_CHAMFER_PX
+    assert m["hausdorff_px"] <= NOISY_HAUSDORFF_PX
+    # every path (short paths lean on the typical width and depth: profiles.shrink)
+    assert m["width_error_max"] <= NOISY_SIZE_ERROR and m["depth_error_max"] <= NOISY_SIZE_ERROR
+    assert m["width_error_median"] <= NOISY_SIZE_ERROR_MEDIAN
+    assert m["depth_error_median"] <= NOISY_SIZE_ERROR_MEDIAN
+    _check_structure(m)
 
 
 def test_baseline_fails_on_tilt() -> None:
@@ -111,14 +126,15 @@ def test_junctions_and_ends_suite() -> None:
             _run(*clean(name))
         for name, base in NOISY:
             _run(*noisy(name, base))
-    jt = sum(m["junctions_truth"] for m in _results.values())
-    jm = sum(m["junctions_matched"] for m in _results.values())
-    jf = sum(m["junctions_found"] for m in _results.values())
-    et = sum(m["ends_truth"] for m in _results.values())
-    em = sum(m["ends_matched"] for m in _results.values())
-    ef = sum(m["ends_found"] for m in _results.values())
-    assert jm / jt >= 0.95 and jm / jf >= 0.95
-    assert em / et >= 0.95 and em / ef >= 0.95
+    tot = {k: sum(m[k] for m in _results.values()) for k in ("junctions_truth", "junctions_matched",
+           "junctions_found", "ends_truth", "ends_matched", "ends_found")}
+    missed = [m["case"] for m in _results.values()
+              if not (m["junctions_matched"] == m["junctions_truth"] == m["junctions_found"]
+                      and m["ends_matched"] == m["ends_truth"] == m["ends_found"])]
+    # "every junction and end found within 3 px, none false": recall and precision 1 over the suite
+    assert tot["junctions_truth"] > 0 and tot["ends_truth"] > 0
+    assert tot["junctions_matched"] == tot["junctions_truth"] == tot["junctions_found"], missed
+    assert tot["ends_matched"] == tot["ends_truth"] == tot["ends_found"], missed
 
 
 def test_table(capsys) -> None:
