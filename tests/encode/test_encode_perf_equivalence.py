@@ -1,12 +1,16 @@
-"""The encoder's vectorized fast paths agree bit for bit with the plain forms they replace.
+"""The encoder's vectorized fast paths agree bit for bit with plain forms written independently of them.
 
-Each fast path (flattening, T-junction search, coverage, list ordering, list sharing, crossing detection) is
-held to a straightforward reference: the scalar helpers kept in the modules, or a copy of the earlier
-one-by-one code kept here.
+The helpers (flattening, T-junction search, coverage bounds, the one-by-one list ordering) are held to the
+scalar helpers kept in the modules or to a copy of the earlier one-by-one code kept here. Whole scenes are held
+to a slow encoder written here from docs/format.md: every element tested against every cell of the grid for
+coverage, every cell's list ordered and tagged on its own, its crossing found chord pair by chord pair, and
+its grid texel (count, max height, flags) and shared run checked — no cell is compared with the fast path's
+own output.
 """
 
 from __future__ import annotations
 
+import math
 import random
 from collections import defaultdict
 
@@ -16,6 +20,7 @@ import pytest
 from path_detail.encode import grid as grid_mod
 from path_detail.encode import pack as pack_mod
 from path_detail.encode import priorities as prio
+from path_detail.encode.decode import decode
 from path_detail.encode.elements import (
     CAP,
     CORNER,
@@ -33,8 +38,9 @@ from path_detail.encode.elements import (
     closest_on_element,
 )
 from path_detail.encode.encoder import encode_scene
-from path_detail.encode.grid import chords, rect_segment_distance
+from path_detail.encode.grid import rect_segment_distance
 from path_detail.encode.paths import parse_scene
+from path_detail.encode.tolerances import COVERAGE_CHORDS
 
 from helpers import scene_doc
 
@@ -172,16 +178,16 @@ def _order_one_reference(members, by_pair):
         if n == 2:
             rels = rel_between.get((min(x, p), max(x, p)), [])
             if i == 0:
-                q2 = prio._tag(rels[0], x) if rels else 0
-                q1 = prio._tag(rels[1], x) if len(rels) > 1 else 0
+                q2 = _tag(rels[0], x) if rels else 0
+                q1 = _tag(rels[1], x) if len(rels) > 1 else 0
             else:
-                q1 = prio._tag(rels[0], x) if rels else 0
-                q2 = prio._tag(rels[1], x) if len(rels) > 1 else 0
+                q1 = _tag(rels[0], x) if rels else 0
+                q2 = _tag(rels[1], x) if len(rels) > 1 else 0
         elif n > 2:
             rp = rel_between.get((min(x, p), max(x, p)), [])
             rq = rel_between.get((min(x, q), max(x, q)), [])
-            q1 = prio._tag(rp[0], x) if rp and (i > 0 or wraps()) else 0
-            q2 = prio._tag(rq[0], x) if rq and (i < n - 1 or wraps()) else 0
+            q1 = _tag(rp[0], x) if rp and (i > 0 or wraps()) else 0
+            q2 = _tag(rq[0], x) if rq and (i < n - 1 or wraps()) else 0
         out.append((x, q1, q2))
     return out, lost
 
@@ -190,7 +196,7 @@ def _rand_relations(rng: random.Random, n: int, count: int) -> list[Relation]:
     rels = []
     for _ in range(count):
         a = rng.randrange(n)
-        b = min(n - 1, a + rng.choice([1, 1, 2, -1])) if rng.random() < 0.3 else rng.randrange(n)
+        b = max(0, min(n - 1, a + rng.choice([1, 1, 2, -1]))) if rng.random() < 0.3 else rng.randrange(n)
         if a == b:
             continue
         rels.append(Relation(rng.choice([CORNER, CORNER, TJUNCTION, CAP]), a, rng.randint(0, 1), rng.randint(0, 3),
@@ -215,41 +221,60 @@ class _RelsOnly:
         self.n, self.relations = n, relations
 
 
-def _order_cells_reference(cell_of, elem_of, els):
-    """order_cells with every cell holding a complex relation ordered by the reference, one by one."""
-    lists = prio.order_cells(cell_of, elem_of, els)
-    # undo: recompute the complex cells from the plain sorted lists
-    n = els.n
-    key = 3 * np.arange(n, dtype=np.int64)
+# --- the slow encoder: every cell on its own, from the contract of docs/format.md -------------------------------
+#
+# Nothing below calls the encoder's coverage, ordering or packing: the element model (``flatten``'s output) is
+# the input, and every cell of the grid is decided one by one.
+
+
+def _tag(rel: Relation, x: int) -> int:
+    """Relation ``rel`` as seen from element ``x``, packed ``side | kind << 2 | end << 4`` (docs/format.md)."""
+    side, end = (rel.a_side, rel.a_end) if x == rel.a else (rel.b_side, rel.b_end)
+    return side | rel.kind << 2 | end << 4
+
+
+def _lists_reference(cell_of, elem_of, els) -> tuple[dict[int, list[tuple[int, int, int]]], int]:
+    """``({cell: [(element, q1, q2), ...]}, relations lost)``, every cell's list built on its own.
+
+    A list follows the path order with each cap beside the element it closes (a cap of an element's start just
+    before it, a cap of its end just after it). A cell that holds both elements of a relation this order does not
+    make neighbours of — an intersected end, a closed path's closing corner, a pair related twice — is ordered by
+    the one-by-one reference; in every other cell each element is tagged toward the related list neighbours, and
+    nothing across the list's ends.
+    """
+    key = {x: 3 * x for x in range(els.n)}
     for r in els.relations:
         if r.kind == CAP:
             key[r.b] = 3 * r.a + (1 if r.a_end == 1 else -1)
-    order = np.lexsort((key[elem_of], cell_of))
-    elem = elem_of[order]
-    by_pair = defaultdict(list)
+    by_pair: dict[tuple[int, int], list[Relation]] = defaultdict(list)
     for r in els.relations:
         by_pair[(min(r.a, r.b), max(r.a, r.b))].append(r)
-    pk = [min(r.a, r.b) * n + max(r.a, r.b) for r in els.relations]
-    complex_rel = [r for i, r in enumerate(els.relations)
-                   if not (abs(int(key[r.a]) - int(key[r.b])) in (1, 2, 3) and r.kind != TJUNCTION)
-                   or pk.count(pk[i]) > 1]
-    out_elem, out_q1, out_q2 = lists.elem.copy(), lists.q1.copy(), lists.q2.copy()
-    unresolved = 0
-    for c, (s, k) in enumerate(zip(lists.starts.tolist(), lists.counts.tolist(), strict=True)):
-        members = elem[s : s + k].tolist()
-        if not any(r.a in members and r.b in members for r in complex_rel):
+    apart = [pair for pair, rels in by_pair.items()
+             if len(rels) > 1 or rels[0].kind == TJUNCTION or not 1 <= abs(key[pair[0]] - key[pair[1]]) <= 3]
+
+    def toward(x: int, y: int) -> int:
+        rels = by_pair.get((min(x, y), max(x, y)))
+        return _tag(rels[0], x) if rels else 0
+
+    members: dict[int, set[int]] = defaultdict(set)
+    for c, e in zip(cell_of.tolist(), elem_of.tolist(), strict=True):
+        members[c].add(e)
+    out, lost = {}, 0
+    for c in sorted(members):
+        lst = sorted(members[c], key=lambda x: (key[x], x))
+        inside = members[c]
+        if any(x in inside and y in inside for x, y in apart):
+            out[c], k = _order_one_reference(lst, by_pair)
+            lost += k
             continue
-        lst, lost = _order_one_reference(members, by_pair)
-        unresolved += lost
-        out_elem[s : s + k] = [x for x, _, _ in lst]
-        out_q1[s : s + k] = [a for _, a, _ in lst]
-        out_q2[s : s + k] = [b for _, _, b in lst]
-        del c
-    return lists, (out_elem, out_q1, out_q2, unresolved)
+        out[c] = [(x, toward(x, lst[i - 1]) if i > 0 else 0, toward(x, lst[i + 1]) if i < len(lst) - 1 else 0)
+                  for i, x in enumerate(lst)]
+    return out, lost
 
 
-def test_order_cells_fast_paths_match_the_reference():
+def test_order_cells_matches_the_reference_on_every_cell():
     rng = random.Random(3)
+    complex_seen = 0
     for _ in range(400):
         n = rng.randint(2, 40)
         els = _RelsOnly(n, _rand_relations(rng, n, rng.randint(0, 25)))
@@ -257,58 +282,119 @@ def test_order_cells_fast_paths_match_the_reference():
         pairs = sorted({(rng.randrange(ncell), rng.randrange(n)) for _ in range(rng.randint(1, 60))})
         cell_of = np.array([c for c, _ in pairs], dtype=np.int64)
         elem_of = np.array([e for _, e in pairs], dtype=np.int64)
-        lists, (elem, q1, q2, unresolved) = _order_cells_reference(cell_of, elem_of, els)
-        assert np.array_equal(lists.elem, elem) and np.array_equal(lists.q1, q1) and np.array_equal(lists.q2, q2)
-        assert lists.unresolved == unresolved
+        lists = prio.order_cells(cell_of, elem_of, els)
+        want, lost = _lists_reference(cell_of, elem_of, els)
+        assert lists.cells.tolist() == sorted(want)
+        assert lists.lists() == [want[c] for c in lists.cells.tolist()]
+        assert lists.unresolved == lost
+        complex_seen += lost > 0
+    assert complex_seen > 20  # the one-by-one ordering, and relations it must drop, are exercised
 
 
-# --- whole scenes: list sharing and crossing detection ----------------------------------------------------
+def _chords_reference(p: np.ndarray, quad: bool, max_err: float) -> list[tuple[np.ndarray, np.ndarray, float]]:
+    """``[(a, b, err)]``: the chords an element's footprint is measured from and the most the curve strays from
+    each. A line is its own chord. A quadratic ``B`` is cut at even steps of its parameter into ``k`` chords,
+    at least ``COVERAGE_CHORDS`` and as many more (up to 1024) as keep ``|B''| / (8 k²)``, the chord error,
+    within ``max_err``."""
+    if not quad:
+        return [(p[0], p[2], 0.0)]
+    bend = math.hypot(*(p[0] - 2 * p[1] + p[2])) * 2 / 8  # |B''| / 8, B'' = 2 (p0 - 2 p1 + p2)
+    k = COVERAGE_CHORDS
+    if not math.isinf(max_err):
+        k = min(1024, max(COVERAGE_CHORDS, math.ceil(math.sqrt(bend / max_err))))
+    t = (np.arange(k + 1) / k)[:, None]
+    pts = (1 - t) ** 2 * p[0] + (2 * (1 - t) * t) * p[1] + t**2 * p[2]
+    return [(pts[i], pts[i + 1], bend / k**2) for i in range(k)]
 
 
-def _crossing_reference(els, lists, nu, nv):
-    """Every chord pair of every listed pair, as first written (plus the near-parallel rule)."""
-    out = np.zeros(len(lists.cells), dtype=bool)
-    a, b, _, owner = chords(els.p, els.quad)
-    order = np.argsort(owner, kind="stable")
-    a, b, owner = a[order], b[order], owner[order]
-    first = np.searchsorted(owner, np.arange(els.n))
-    nch = np.bincount(owner, minlength=els.n)
-    for c, (s, k) in enumerate(zip(lists.starts.tolist(), lists.counts.tolist(), strict=True)):
-        lst = lists.elem[s : s + k].tolist()
-        ci, cj = int(lists.cells[c]) % nu, int(lists.cells[c]) // nu
-        for i in range(k):
-            for j in range(i + 1, k):
-                ea, eb = lst[i], lst[j]
-                if els.path[ea] == els.path[eb] or els.cap[ea] or els.cap[eb]:
+def _cell_distance(x0, y0, x1, y1, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Distance from each rectangle ``[x0, x1] × [y0, y1]`` to the segment ``a → b`` (a point where ``a == b``):
+    0 where the segment enters the rectangle (Liang–Barsky clipping), else the least of its ends' distances to
+    the rectangle and the rectangle's corners' distances to it."""
+    d = b - a
+    lo, hi = np.zeros(len(x0)), np.ones(len(x0))
+    for r0, r1, s, ds in ((x0, x1, a[0], d[0]), (y0, y1, a[1], d[1])):
+        if ds == 0:
+            hi = np.where((s < r0) | (s > r1), -1.0, hi)
+        else:
+            t0, t1 = (r0 - s) / ds, (r1 - s) / ds
+            lo, hi = np.maximum(lo, np.minimum(t0, t1)), np.minimum(hi, np.maximum(t0, t1))
+
+    def to_rect(px: float, py: float) -> np.ndarray:
+        return np.hypot(np.maximum(np.maximum(x0 - px, px - x1), 0.0), np.maximum(np.maximum(y0 - py, py - y1), 0.0))
+
+    dist = np.minimum(to_rect(*a), to_rect(*b))
+    length2 = float(d @ d)
+    for cx, cy in ((x0, y0), (x1, y0), (x0, y1), (x1, y1)):
+        t = np.clip(((cx - a[0]) * d[0] + (cy - a[1]) * d[1]) / length2, 0.0, 1.0) if length2 > 0 else 0.0
+        dist = np.minimum(dist, np.hypot(a[0] + t * d[0] - cx, a[1] + t * d[1] - cy))
+    return np.where(lo <= hi, 0.0, dist)
+
+
+def _cover_reference(els, nu: int, nv: int, margin: float) -> tuple[np.ndarray, np.ndarray]:
+    """Every ``(cell, element)`` pair, every element against every cell: the cell lies within ``extent +
+    chord error + margin`` of one of the element's chords (quadratics cut so a chord strays at most 5% of a
+    cell), or within ``max(reach, extent) + margin`` of the joint of a relation of the element (docs/format.md,
+    "Coverage")."""
+    i, j = (g.ravel() for g in np.meshgrid(np.arange(nu), np.arange(nv)))
+    x0, x1, y0, y1 = i / nu, (i + 1) / nu, j / nv, (j + 1) / nv
+    joints: dict[int, list[Relation]] = defaultdict(list)
+    for r in els.relations:
+        joints[r.a].append(r)
+        joints[r.b].append(r)
+    cell_of, elem_of = [], []
+    for e in range(els.n):
+        near = np.zeros(len(i), dtype=bool)
+        for a, b, err in _chords_reference(els.p[e], bool(els.quad[e]), 0.05 * min(1 / nu, 1 / nv)):
+            near |= _cell_distance(x0, y0, x1, y1, a, b) <= els.extent[e] + err + margin
+        for r in joints[e]:
+            at = np.array(r.at, dtype=np.float64)
+            near |= _cell_distance(x0, y0, x1, y1, at, at) <= max(r.reach, els.extent[e]) + margin + 1e-9
+        cell_of += (j * nu + i)[near].tolist()
+        elem_of += [e] * int(near.sum())
+    return np.array(cell_of, dtype=np.int64), np.array(elem_of, dtype=np.int64)
+
+
+def _crossing_reference(els, lists: dict[int, list[tuple[int, int, int]]], nu: int, nv: int) -> set[int]:
+    """The cells where two listed elements of different paths (caps aside) cross: every chord pair of every
+    listed pair (``COVERAGE_CHORDS`` chords per quadratic), meeting inside the cell and strictly inside both
+    elements, near-parallel chords aside."""
+    ch = {e: _chords_reference(els.p[e], bool(els.quad[e]), math.inf) for e in range(els.n) if not els.cap[e]}
+    out = set()
+    for c, lst in lists.items():
+        ci, cj = c % nu, c // nu
+        real = [e for e, _, _ in lst if not els.cap[e]]
+        for k, ea in enumerate(real):
+            for eb in real[k + 1 :]:
+                if els.path[ea] == els.path[eb]:
                     continue
-                ca = np.repeat(np.arange(first[ea], first[ea] + nch[ea]), nch[eb])
-                cb = np.tile(np.arange(first[eb], first[eb] + nch[eb]), nch[ea])
-                p, r = a[ca], b[ca] - a[ca]
-                q, t = a[cb], b[cb] - a[cb]
-                den = r[:, 0] * t[:, 1] - r[:, 1] * t[:, 0]
-                w = q - p
-                ok = (np.abs(den) > 1e-18) & (np.abs(den) > pack_mod.CROSSING_MIN_SIN * (
-                    np.hypot(r[:, 0], r[:, 1]) * np.hypot(t[:, 0], t[:, 1])))
-                safe = np.where(ok, den, 1.0)
-                tt = (w[:, 0] * t[:, 1] - w[:, 1] * t[:, 0]) / safe
-                uu = (w[:, 0] * r[:, 1] - w[:, 1] * r[:, 0]) / safe
-                ta = (ca - first[ea] + tt) / nch[ea]
-                ub = (cb - first[eb] + uu) / nch[eb]
-                hit = (ok & (tt >= 0) & (tt <= 1) & (uu >= 0) & (uu <= 1) & (ta > 1e-9) & (ta < 1 - 1e-9)
-                       & (ub > 1e-9) & (ub < 1 - 1e-9))
-                x = p + tt[:, None] * r
-                inside = ((x[:, 0] >= ci / nu) & (x[:, 0] <= (ci + 1) / nu) & (x[:, 1] >= cj / nv)
-                          & (x[:, 1] <= (cj + 1) / nv))
-                if (hit & inside).any():
-                    out[c] = True
+                for ia, (p, pa_end, _) in enumerate(ch[ea]):
+                    for ib, (q, qb_end, _) in enumerate(ch[eb]):
+                        r, s = pa_end - p, qb_end - q
+                        den = r[0] * s[1] - r[1] * s[0]
+                        if abs(den) <= 1e-18 or abs(den) <= pack_mod.CROSSING_MIN_SIN * math.hypot(*r) * math.hypot(*s):
+                            continue
+                        w = q - p
+                        tt = (w[0] * s[1] - w[1] * s[0]) / den
+                        uu = (w[0] * r[1] - w[1] * r[0]) / den
+                        ta, ub = (ia + tt) / len(ch[ea]), (ib + uu) / len(ch[eb])
+                        x = p + tt * r
+                        if (0 <= tt <= 1 and 0 <= uu <= 1 and 1e-9 < ta < 1 - 1e-9 and 1e-9 < ub < 1 - 1e-9
+                                and ci / nu <= x[0] <= (ci + 1) / nu and cj / nv <= x[1] <= (cj + 1) / nv):
+                            out.add(c)
     return out
 
 
 def _random_doc(seed: int, n: int) -> dict:
+    """Lines and quadratics, open and closed, capped and open-ended, grooves, ridges and a groove with raised
+    rims, some perturbed, some starting on an earlier path's line (an intersected end)."""
     rng = np.random.default_rng(seed)
-    paths = []
+    paths, lines = [], []
     for _ in range(n):
         pts = rng.uniform(0.05, 0.95, (int(rng.integers(2, 5)), 2))
+        if lines and rng.random() < 0.35:
+            a, b = lines[int(rng.integers(len(lines)))]
+            pts[0] = a + rng.uniform(0.2, 0.8) * (b - a)
         segs = []
         for k in range(1, len(pts)):
             if rng.random() < 0.4:
@@ -316,30 +402,62 @@ def _random_doc(seed: int, n: int) -> dict:
                              "to": pts[k].tolist()})
             else:
                 segs.append({"kind": "line", "to": pts[k].tolist()})
-        paths.append({"start": pts[0].tolist(), "segments": segs, "profile": "v",
-                      "caps": str(rng.choice(["both", "none"])), "closed": bool(rng.random() < 0.2)})
-    return scene_doc(paths)
+        if segs[0]["kind"] == "line":
+            lines.append((pts[0], pts[1]))
+        path = {"start": pts[0].tolist(), "segments": segs, "profile": str(rng.choice(["v", "v", "ridge", "rim"])),
+                "width": float(rng.uniform(0.5, 2.0)), "caps": str(rng.choice(["both", "none", "start"])),
+                "closed": bool(rng.random() < 0.2)}
+        kind = rng.random()
+        if kind < 0.15:
+            path["perturbation"] = {"kind": "sine", "amplitude": 0.3, "period": 0.07}
+        elif kind < 0.3:
+            path["perturbation"] = {"kind": "taper", "start": 1.0, "end": 0.3}
+        paths.append(path)
+    profiles = {"v": {"points": [[-0.02, 0.0], [0.0, -0.015], [0.02, 0.0]]},
+                "ridge": {"points": [[-0.012, 0.0], [0.0, 0.008], [0.012, 0.0]]},
+                "rim": {"points": [[-0.02, 0.0], [-0.012, 0.004], [0.0, -0.012], [0.012, 0.004], [0.02, 0.0]]}}
+    return scene_doc(paths, profiles=profiles)
 
 
-@pytest.mark.parametrize("seed,grid", [(1, 6), (2, 11), (3, 16), (4, 23)])
-def test_crossing_and_shared_lists_match_the_reference(seed, grid):
-    res = encode_scene(parse_scene(_random_doc(seed, 14)).scene, grid=grid)
+@pytest.mark.parametrize("seed,grid,margin", [(1, 6, 0.5), (2, (11, 7), 0.0), (3, 16, 1.0), (4, 23, 0.5),
+                                              (5, (5, 19), 0.5), (6, 64, 0.0)])
+def test_encoded_textures_match_the_slow_encoder_on_every_cell(seed, grid, margin):
+    res = encode_scene(parse_scene(_random_doc(seed, 14)).scene, grid=grid, margin_cells=margin)
     els = res.elements
-    cells, elems = _cover_of(res, grid)
-    lists = prio.order_cells(cells, elems, els)
-    assert np.array_equal(pack_mod.crossing_cells(els, lists, grid, grid), _crossing_reference(els, lists, grid, grid))
-    fast = pack_mod._dedupe_lists(lists)
-    slow = pack_mod._dedupe_lists_slow(lists)
-    assert np.array_equal(fast[0], slow[0]) and np.array_equal(fast[1], slow[1])
-
-
-def _cover_of(res, grid):
-    """The (cell, element) pairs of an encoded result, from its decoded lists."""
-    from path_detail.encode.decode import decode
-
+    nu, nv = (grid, grid) if isinstance(grid, int) else grid
+    cell_of, elem_of = _cover_reference(els, nu, nv, margin * max(1 / nu, 1 / nv))
+    want, lost = _lists_reference(cell_of, elem_of, els)
+    crossing = _crossing_reference(els, want, nu, nv)
     dec = decode(res.encoded)
-    pairs = sorted((j * grid + i, e.id) for (i, j), cell in dec.cells.items() for e in cell.elements)
-    return (np.array([c for c, _ in pairs], dtype=np.int64), np.array([e for _, e in pairs], dtype=np.int64))
+    texels = res.encoded.grid
+    offsets: dict[tuple, int] = {}
+    for j in range(nv):
+        for i in range(nu):
+            lst = want.get(j * nu + i)
+            if lst is None:  # an empty cell
+                assert (i, j) not in dec.cells and not texels[j, i].any(), (i, j)
+                continue
+            assert (i, j) in dec.cells, f"cell {(i, j)} lists nothing, the reference lists {lst}"
+            cell = dec.cells[(i, j)]
+            got = [(e.id, e.q1[0] | e.q1[1] << 2 | e.q1[2] << 4, e.q2[0] | e.q2[1] << 2 | e.q2[2] << 4)
+                   for e in cell.elements]
+            assert got == lst, (i, j)
+            assert [(e.quad, e.cap) for e in cell.elements] == [(els.quad[x], els.cap[x]) for x, _, _ in lst]
+            special = any(q1 or q2 or els.cap[x] for x, q1, q2 in lst)
+            flags = ((len(lst) == 1 and not special) * pack_mod.FLAG_ISOLATED | (len(lst) > 1) * pack_mod.FLAG_MULTI
+                     | special * pack_mod.FLAG_SPECIAL | ((j * nu + i) in crossing) * pack_mod.FLAG_CROSSING
+                     | any(els.quad[x] for x, _, _ in lst) * pack_mod.FLAG_QUAD)
+            assert (cell.count, cell.flags) == (len(lst), flags), (i, j)
+            assert cell.max_height == np.float32(max(0.0, *(els.max_h[x] for x, _, _ in lst))), (i, j)
+            # cells with identical lists share one run, and only those
+            assert offsets.setdefault(tuple(lst), cell.offset) == cell.offset, (i, j)
+    assert len(set(offsets.values())) == len(offsets)
+    st = res.stats
+    assert (st["cells_nonempty"], st["shared_lists"], st["crossing_cells"], st["unresolved_relations"]) == (
+        len(want), len(want) - len(offsets), len(crossing), lost)
+    meta = res.encoded.meta
+    assert (meta["max_list"], meta["has_crossing"]) == (max(map(len, want.values())), int(bool(crossing)))
+    assert crossing and any(len(lst) > 2 for lst in want.values())  # the case has crossings and busy cells
 
 
 def test_collinear_pieces_of_two_paths_are_not_a_crossing():
