@@ -15,8 +15,9 @@ From Python::
 Method names (:func:`parse_method`): ``path`` (point sampling), ``aa`` (the path shader's ``--aa``),
 ``ssN`` (the path shader with N stratified samples per pixel), ``reliefR`` (relief mapping at R², default
 512; ``-fsaa`` adds 2×2 supersampling, the paper's "4× FSAA"), ``geometryD`` (a displaced mesh of the
-R=D height map rendered by VTK in a subprocess). The reference is the path shader at
-``reference_samples`` (64) samples per pixel; errors are mean FLIP (LDR, sRGB, 67 ppd).
+R=D height map drawn as real triangles with the path renderer's shading: ``render/geometry_baseline.py``).
+The reference is the path shader at ``reference_samples`` (64) samples per pixel; errors are mean FLIP
+(LDR, sRGB, 67 ppd).
 """
 
 from __future__ import annotations
@@ -165,9 +166,10 @@ class MethodSet:
         frame = self.path_renderer(False).render(camera, light, samples=samples)
         return Result(f"reference (path {samples} spp)", frame.color[..., :3].copy(), None, self.detail_bytes)
 
-    def run(self, spec: MethodSpec, camera: Camera, light: tuple[float, float], frames: int = 5,
-            warmup: int = 1) -> Result:
-        """Render (and time, when ``frames`` > 0) one method."""
+    def run(self, spec: MethodSpec, camera: Camera, light: tuple[float, float], frames: int = 3,
+            warmup: int = 0) -> Result:
+        """Render one method's image, then (when ``frames`` > 0) time ``frames`` more draws after ``warmup``
+        untimed ones (the image itself is drawn first, so no warm-up is needed by default)."""
         if spec.kind == "path":
             # --aa: one draw, its supersamples in the shader; else `samples` stratified draws
             passes = 1 if spec.aa else spec.samples
@@ -189,7 +191,7 @@ class MethodSet:
         from .geometry_baseline import render_geometry
 
         g = render_geometry(self.mesh, self.maps(spec.resolution), camera, light, spec.resolution,
-                            frames=max(frames, 1), warmup=warmup)
+                            frames=max(frames, 1), warmup=warmup, options=RenderOptions(shadows=self.shadows))
         return Result(spec.name, g.color, g.ms, g.nbytes, notes=f"{g.triangles} triangles",
                       extra={"triangles": g.triangles, "mesh_bytes": g.nbytes})
 
@@ -235,11 +237,11 @@ class Comparison:
 
 
 def compare(methods: MethodSet, specs: list[MethodSpec | str], camera: Camera, light: tuple[float, float],
-            reference_samples: int = REFERENCE_SAMPLES, frames: int = 5, warmup: int = 1) -> Comparison:
+            reference_samples: int = REFERENCE_SAMPLES, frames: int = 3, warmup: int = 0) -> Comparison:
     """Render the reference and every method for one view, time them and measure their FLIP error.
 
-    A method that cannot run here (``geometry`` without an off-screen
-    VTK) is listed in :attr:`Comparison.skipped` with its reason instead of failing the comparison.
+    A method that cannot run here (``geometry`` beyond its triangle budget) is listed in
+    :attr:`Comparison.skipped` with its reason instead of failing the comparison.
     """
     from .geometry_baseline import GeometryUnavailable
 

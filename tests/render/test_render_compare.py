@@ -15,6 +15,7 @@ from path_detail.render.compare import (
     compare,
     comparison_report,
     composite_size,
+    flip_error,
     parse_method,
     parse_methods,
     write_comparison,
@@ -101,19 +102,42 @@ def test_turntable_rejects_unknown_outputs(methods, tmp_path):
         turntable(methods, tmp_path / "x.gif", frames=0, show_progress=False)
 
 
-def test_geometry_baseline_renders_in_its_own_process(methods):
-    from path_detail.render.geometry_baseline import GeometryUnavailable, displaced_mesh, render_geometry
+def test_geometry_baseline_builds_the_displaced_mesh(methods):
+    from path_detail.render.geometry_baseline import displaced_mesh
 
     maps = methods.maps(64)
-    points, faces, colours = displaced_mesh(methods.mesh, maps, 32)
-    assert len(faces) >= 2 * 32 * 32 and colours.shape == points.shape
-    assert points[:, 1].min() < -1e-3  # displaced below the plane (y up) where the grooves are
-    cam = orbit_camera(methods.mesh.centre, methods.mesh.radius, (30.0, 40.0, 1.5), 35.0, (32, 32))
-    try:
-        g = render_geometry(methods.mesh, maps, cam, (60.0, 50.0), 32, frames=1, warmup=0)
-    except GeometryUnavailable as exc:  # a machine without off-screen VTK: one clear line
-        assert "VTK" in str(exc) and "\n" not in str(exc)
-        pytest.skip(str(exc))
-    assert g.color.shape == (32, 32, 3) and np.isfinite(g.color).all()
-    assert g.triangles == len(faces) and g.nbytes > 0 and g.ms >= 0
-    assert g.color.std() > 0.01  # not a blank frame
+    g = displaced_mesh(methods.mesh, maps, 32)
+    assert len(g.faces) >= 2 * 32 * 32 and g.normals.shape == g.points.shape and g.uvs.shape == (len(g.points), 2)
+    assert g.points[:, 1].min() < -1e-3  # displaced below the plane (y up) where the grooves are
+    uv_edges = np.linalg.norm(g.uvs[g.faces] - np.roll(g.uvs[g.faces], 1, axis=1), axis=2)
+    assert uv_edges.max() <= 1.0001 / 32
+
+
+def test_geometry_baseline_shares_the_renderers_shading(methods):
+    """Drawn in this process with the path renderer's lights: the flat base matches the reference to float
+    rounding, shadows bring it closer, and at a close view its FLIP falls as its resolution rises. Any
+    failure here fails the test (nothing is skipped: the baseline needs no VTK)."""
+    from path_detail.render.geometry_baseline import render_geometry
+    from path_detail.render.renderer import RenderOptions
+
+    cam = orbit_camera(methods.mesh.centre, methods.mesh.radius, (20.0, 55.0, 0.6), 35.0, methods.size)
+    light = (60.0, 25.0)  # low: the grooves' walls cast shadows
+    ref = methods.reference(cam, light, samples=4).color
+    flips = {}
+    for density in (32, 128):
+        g = render_geometry(methods.mesh, methods.maps(density), cam, light, density, frames=1, warmup=0)
+        assert g.color.shape == (48, 48, 3) and np.isfinite(g.color).all()
+        assert g.triangles >= 2 * density**2 and g.nbytes > 0 and g.ms > 0 and g.renderer
+        flips[density] = flip_error(ref, g.color)[0]
+        assert np.median(np.abs(g.color - ref).max(-1)) < 1e-4  # the base surface: the same shading
+    assert flips[128] < 0.6 * flips[32], flips
+    flat = render_geometry(methods.mesh, methods.maps(128), cam, light, 128, frames=1, warmup=0,
+                           options=RenderOptions(shadows=False))
+    assert flip_error(ref, flat.color)[0] > flips[128] + 0.002  # the shadow map darkens what the reference does
+
+
+def test_compare_runs_the_geometry_baseline(methods):
+    cam = orbit_camera(methods.mesh.centre, methods.mesh.radius, (30.0, 40.0, 1.5), 35.0, methods.size)
+    comp = compare(methods, ["geometry64"], cam, (60.0, 50.0), reference_samples=1, frames=1, warmup=0)
+    assert not comp.skipped and [r.name for r in comp.results] == ["geometry 64²"]
+    assert comp.results[0].extra["triangles"] >= 2 * 64 * 64
