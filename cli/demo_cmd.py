@@ -105,7 +105,8 @@ def demo(
 
     t0 = step("compare with relief mapping")
     cam_c = cam.orbit_camera(mesh.centre, mesh.radius, (25.0, 35.0, 1.2), 35.0, (small, small))
-    comp = compare(methods, ["path", "relief256"], cam_c, light, reference_samples=16, frames=3, warmup=1)
+    # ms/frame labels are a measured ratio: 3 timed frames each, after the image shown (no extra warm-up)
+    comp = compare(methods, ["path", "relief256"], cam_c, light, reference_samples=16, frames=3, warmup=0)
     cmp_png = output / "ornament-compare.png"
     with atomic_output(cmp_png) as tmp:
         write_comparison(tmp, comp, format_suffix=".png")

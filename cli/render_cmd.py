@@ -9,10 +9,17 @@ Examples::
 Detail: ``--detail FILE`` (an encoded ``.exr``, or a ``.paths.json`` / ``.svg`` encoded on the fly and
 cached), else a sidecar next to the model (``model.exr``, ``model.paths.json``, ``model.svg``), else
 none (the base surface). ``--aov`` writes ``OUT.<name>.exr`` beside the output.
+
+The image is drawn once: the summary and ``--report`` give the time from the command's start to the
+written image (load, GL context, compile, draw, write). ``--time`` (or ``--frames N`` / ``--warmup N``)
+then also times that many more frames for ms/frame. ``--compare`` times each method (its label is a
+measured ratio): the median of ``COMPARE_FRAMES`` frames after the image it shows. ``--turntable`` draws
+each frame once and reports the medians of those draws.
 """
 
 from __future__ import annotations
 
+import time
 from pathlib import Path
 from typing import Annotated
 
@@ -22,6 +29,8 @@ from rich.table import Table
 from .common import Timer, UsageError, atomic_output, handles_errors, out, write_report
 
 AOV_NAMES = ("depth", "normal", "feature")
+TIME_FRAMES = 5  # --time: timed frames; each is drawn after the image, which is their warm-up
+COMPARE_FRAMES = 3  # --compare: timed frames per method (a measured ratio), after the image it shows
 
 
 def _aov_list(text: str | None) -> list[str]:
@@ -55,8 +64,13 @@ def render(
                                                 "with --aa, its supersamples (default 4).")] = None,
     flat: Annotated[bool, typer.Option("--flat", help="Do not track the mesh's curvature along the ray.")] = False,
     aov: Annotated[str | None, typer.Option("--aov", help="Extra EXR buffers: depth,normal,feature.")] = None,
-    frames: Annotated[int, typer.Option("--frames", min=1, help="Timed frames (median reported).")] = 5,
-    warmup: Annotated[int, typer.Option("--warmup", min=0, help="Untimed frames before timing.")] = 2,
+    time_it: Annotated[bool, typer.Option("--time", help="Also measure ms/frame after writing the image "
+                                           f"(median of {TIME_FRAMES} frames unless --frames).")] = False,
+    frames: Annotated[int | None, typer.Option("--frames", min=1, help="Timed frames, median reported (implies "
+                                                f"--time; --compare: {COMPARE_FRAMES} by default).")] = None,
+    warmup: Annotated[int | None, typer.Option("--warmup", min=0, help="Untimed frames before the timed ones "
+                                                "(implies --time; default 0: the image itself is drawn "
+                                                "first).")] = None,
     compare: Annotated[str | None, typer.Option("--compare", help="Side by side with baselines, e.g. "
                                                  "ss4,relief1024,relief1024-fsaa (see render/compare.py); "
                                                  "-o gets the labelled composite.")] = None,
@@ -66,7 +80,9 @@ def render(
     report: Annotated[Path | None, typer.Option("--report", help="Write a JSON report here.")] = None,
 ) -> None:
     """Render MODEL with its path-based surface detail into an image (or a turntable)."""
+    t_start = time.perf_counter()
     from path_detail.render import camera as cam
+    from path_detail.render.context import get_context
     from path_detail.render.detail import find_sidecar, load_detail
     from path_detail.render.image import DISPLAY_SUFFIXES, LINEAR_SUFFIXES
     from path_detail.render.mesh import load_mesh
@@ -97,32 +113,44 @@ def render(
     camera = cam.orbit_camera(mesh.centre, mesh.radius, view_t, fov, (width, height))
     if turntable is not None:
         _turntable(mesh, source, scene, turntable, elevation, view_t, fov, light_t, (width, height), output,
-                   report, compare, shadows=not no_shadows, generic=generic, aa=aa, samples=samples)
+                   report, compare, shadows=not no_shadows, generic=generic, aa=aa, samples=samples,
+                   t_start=t_start)
         return
     if compare:
         _compare(mesh, source, scene, compare, camera, light_t, (width, height), output, report,
-                 shadows=not no_shadows, generic=generic, frames=frames, warmup=warmup)
+                 shadows=not no_shadows, generic=generic, frames=COMPARE_FRAMES if frames is None else frames,
+                 warmup=warmup or 0, t_start=t_start)
         return
+    timed = time_it or frames is not None or warmup is not None
     # --aa: one draw whose shader supersamples (where CSG is needed); else `passes` stratified draws
     aa_samples = samples or 4
     passes = 1 if aa else (samples or 1)
     options = RenderOptions(shadows=not no_shadows, generic=generic, aa=aa, aa_samples=aa_samples,
                             curved=False if flat else None)
-    renderer = Renderer(mesh, (width, height), scene, options)
-    frame = renderer.render(camera, light_t, samples=passes)
-    timing = renderer.time(camera, light_t, frames=frames, warmup=warmup, samples_per_pixel=passes)
-    error = renderer.ctx.error
-    if error != "GL_NO_ERROR":
-        raise UsageError(f"OpenGL reported {error} while rendering")
+    with Timer() as t_context:
+        ctx = get_context()
+    with Timer() as t_compile:
+        renderer = Renderer(mesh, (width, height), scene, options, ctx=ctx)
+    with Timer() as t_draw:
+        frame = renderer.render(camera, light_t, samples=passes)  # the read-back waits for the draw
+    _check_gl(renderer)
 
     written = [str(output)]
-    with atomic_output(output) as tmp:
-        write_color(tmp, frame, output.suffix)
-    for name in aovs:
-        dest = aov_path(output, name)
-        with atomic_output(dest) as tmp:
-            write_aov(tmp, frame, name)
-        written.append(f"{dest} ({name})")
+    with Timer() as t_write:
+        with atomic_output(output) as tmp:
+            write_color(tmp, frame, output.suffix)
+        for name in aovs:
+            dest = aov_path(output, name)
+            with atomic_output(dest) as tmp:
+                write_aov(tmp, frame, name)
+            written.append(f"{dest} ({name})")
+    seconds = {"load": t_load.seconds, "context": t_context.seconds, "compile": t_compile.seconds,
+               "draw": t_draw.seconds, "write": t_write.seconds, "to_image": time.perf_counter() - t_start}
+    timing = None
+    if timed:
+        timing = renderer.time(camera, light_t, frames=TIME_FRAMES if frames is None else frames,
+                               warmup=warmup or 0, samples_per_pixel=passes)
+        _check_gl(renderer)
 
     detail_text = "none (base surface)"
     if scene is not None:
@@ -138,8 +166,15 @@ def render(
     table.add_row("image", f"{width}×{height} · view {view_t[0]:g},{view_t[1]:g},{view_t[2]:g} · "
                   f"light {light_t[0]:g},{light_t[1]:g}")
     sampling = f"--aa, {aa_samples} supersamples where CSG is needed" if aa else f"{passes} spp"
-    table.add_row("time", f"{timing.ms_per_frame:.2f} ms/frame ({sampling}; median of {timing.frames}, "
-                  f"{timing.warmup} warm-up) on {renderer.gl_renderer}")
+    table.add_row("time", f"{seconds['to_image']:.2f} s to the written image (load {seconds['load']:.2f} · "
+                  f"GL context {seconds['context']:.2f} · compile {seconds['compile']:.2f} · draw "
+                  f"{seconds['draw']:.2f} · write {seconds['write']:.2f}; {sampling}"
+                  f"{', one draw' if passes == 1 else ''})")
+    if timing is not None:
+        table.add_row("", f"{timing.ms_per_frame:.2f} ms/frame (median of {timing.frames} more frames after "
+                      f"{timing.warmup} warm-up) on {renderer.gl_renderer}")
+    else:
+        table.add_row("", f"on {renderer.gl_renderer}; --time measures ms/frame")
     table.add_row("wrote", "\n".join(written))
     out.print(table)
     write_report(report, {
@@ -160,10 +195,12 @@ def render(
         "light": list(light_t),
         "aa": aa,
         "samples": aa_samples if aa else passes,
-        "frames": timing.frames,
-        "warmup": timing.warmup,
-        "ms_per_frame": timing.ms_per_frame,
-        "ms_all": timing.ms_all,
+        "seconds": seconds,  # from the command's start to the written image, and its parts
+        "timed": timing is not None,
+        "frames": 0 if timing is None else timing.frames,
+        "warmup": 0 if timing is None else timing.warmup,
+        "ms_per_frame": None if timing is None else timing.ms_per_frame,
+        "ms_all": [] if timing is None else timing.ms_all,
         "defines": defines,
         "gl_renderer": renderer.gl_renderer,
         "load_seconds": t_load.seconds,
@@ -171,9 +208,16 @@ def render(
     renderer.release()
 
 
+def _check_gl(renderer) -> None:
+    error = renderer.ctx.error
+    if error != "GL_NO_ERROR":
+        raise UsageError(f"OpenGL reported {error} while rendering")
+
+
 def _compare(mesh, source, scene, methods_text, camera, light, size, output, report, *, shadows, generic,
-             frames, warmup) -> None:
-    """``--compare``: the reference, the path shader and the named baselines in one labelled image."""
+             frames, warmup, t_start) -> None:
+    """``--compare``: the reference, the path shader and the named baselines in one labelled image; each
+    method's ms/frame is the median of ``frames`` draws after ``warmup`` more and the image it shows."""
     from path_detail.render.compare import MethodSet, comparison_report, parse_methods, write_comparison
     from path_detail.render.compare import compare as run_compare
 
@@ -204,14 +248,18 @@ def _compare(mesh, source, scene, methods_text, camera, light, size, output, rep
     out.print(table)
     for line in comp.skipped:
         out.print(f"skipped: {line}")
-    out.print(f"wrote {output} ({w}×{h}), reference: {comp.reference.name}")
+    seconds = time.perf_counter() - t_start
+    out.print(f"wrote {output} ({w}×{h}) {seconds:.1f} s after the start, reference: {comp.reference.name}; "
+              f"ms/frame: median of {frames} frames after {warmup} warm-up and the image shown")
     write_report(report, {"command": "render", "compare": comparison_report(comp), "output": str(output),
-                          "width": size[0], "height": size[1], "frames": frames})
+                          "width": size[0], "height": size[1], "frames": frames, "warmup": warmup,
+                          "seconds": {"to_image": seconds}})
 
 
 def _turntable(mesh, source, scene, frames, elevation, view, fov, light, size, output, report, compare, *,
-               shadows, generic, aa=False, samples=None) -> None:
-    """``--turntable N``: an orbit of N frames (``--compare`` puts the named methods beside each frame)."""
+               shadows, generic, aa=False, samples=None, t_start) -> None:
+    """``--turntable N``: an orbit of N frames, each drawn once (``--compare`` puts the named methods beside
+    each frame); ms/frame are the medians of those draws."""
     from path_detail.render.compare import MethodSet, MethodSpec, parse_methods
     from path_detail.render.turntable import output_kind
     from path_detail.render.turntable import turntable as run_turntable
@@ -238,11 +286,14 @@ def _turntable(mesh, source, scene, frames, elevation, view, fov, light, size, o
                                      primary=primary)
     finally:
         methods.release()
+    seconds = time.perf_counter() - t_start
     ms = ", ".join(f"{k} {v:.1f} ms/frame" for k, v in info.ms.items())
-    out.print(f"wrote {output} ({info.kind}, {info.frames} frames of {info.size[0]}×{info.size[1]}; {ms})")
+    out.print(f"wrote {output} ({info.kind}, {info.frames} frames of {info.size[0]}×{info.size[1]}; {ms}) "
+              f"{seconds:.1f} s after the start")
     write_report(report, {"command": "render", "turntable": info.frames, "kind": info.kind, "output": str(output),
                           "width": info.size[0], "height": info.size[1], "frames": info.frames,
-                          "ms_per_frame": info.ms, "methods": info.methods, "elevation": elevation})
+                          "ms_per_frame": info.ms, "methods": info.methods, "elevation": elevation,
+                          "seconds": {"to_image": seconds}})
 
 
 def register(app: typer.Typer) -> None:

@@ -168,7 +168,7 @@ def turntable(methods: MethodSet, output: str | Path, frames: int = 36, elevatio
             images, labels = [], []
             for spec in specs:
                 t0 = time.perf_counter()
-                res = methods.run(spec, cam, lt, frames=0)
+                res = methods.run(spec, cam, lt, frames=0, warmup=0)  # drawn once: this frame
                 ms = (time.perf_counter() - t0) * 1e3
                 times[spec.name].append(ms)
                 images.append(np.round(linear_to_srgb(res.color[..., :3]) * 255).astype(np.uint8))

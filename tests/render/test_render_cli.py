@@ -123,8 +123,10 @@ def test_compare_writes_a_labelled_composite(tmp_path, monkeypatch):
     assert res.exit_code == 0, res.output
     img, _ = read_image(out)
     assert img.shape[1] == 3 * 32  # reference + two methods
-    names = [m["name"] for m in json.loads(rep.read_text())["compare"]["methods"]]
+    data = json.loads(rep.read_text())
+    names = [m["name"] for m in data["compare"]["methods"]]
     assert len(names) == 2
+    assert data["frames"] == 1 and data["warmup"] == 0 and data["seconds"]["to_image"] > 0
     res = _run(SAMPLES / "plane.obj", "--compare", "nonsense", "-o", tmp_path / "x.png")
     assert res.exit_code == 2 and "Traceback" not in res.output
 
@@ -141,3 +143,25 @@ def test_render_aa_samples_set_the_shader_and_plain_samples_the_passes(tmp_path,
         assert report["aa"] is aa and report["samples"] == samples
         assert report["defines"]["VARIANT_AA"] == int(aa)
         assert report["defines"].get("CONFIG_AA_SAMPLES") == (samples if aa else None)
+
+
+def test_a_still_is_drawn_once_and_timed_only_on_request(tmp_path):
+    rep = tmp_path / "r.json"
+    res = _run(SAMPLES / "plane.obj", "-o", tmp_path / "p.png", "--size", "24x24", "--no-detail", "--report", rep)
+    assert res.exit_code == 0, res.output
+    report = json.loads(rep.read_text())
+    assert report["timed"] is False and report["frames"] == 0 and report["ms_per_frame"] is None
+    secs = report["seconds"]
+    parts = ("load", "context", "compile", "draw", "write")
+    assert all(secs[k] > 0 for k in parts)
+    assert secs["to_image"] >= sum(secs[k] for k in parts)
+    assert "s to the written image" in res.output and "--time" in res.output
+    for extra, frames, warmup in ((["--time"], render_cmd.TIME_FRAMES, 0), (["--frames", "2"], 2, 0),
+                                  (["--warmup", "1"], render_cmd.TIME_FRAMES, 1)):
+        res = _run(SAMPLES / "plane.obj", "-o", tmp_path / "p.png", "--size", "24x24", "--no-detail",
+                   "--report", rep, *extra)
+        assert res.exit_code == 0, res.output
+        report = json.loads(rep.read_text())
+        assert report["timed"] is True and report["frames"] == frames and report["warmup"] == warmup
+        assert report["ms_per_frame"] > 0 and len(report["ms_all"]) == frames
+        assert "ms/frame" in res.output
