@@ -1,4 +1,4 @@
-"""Meshes for the renderer: trimesh loading, UVs (from the file or xatlas), tangent frames, UV scale, curvature.
+"""Meshes for the renderer: loading (trimesh or pyvista), UVs (file or xatlas), tangent frames, UV scale, curvature.
 
 Conventions
 -----------
@@ -91,10 +91,12 @@ VERTEX_ATTRIBUTES = ("in_position", "in_normal", "in_uv", "in_tangent", "in_uv_s
 
 
 def load_mesh(path: str | Path) -> MeshData:
-    """Load an OBJ / PLY / glTF / GLB (any format trimesh reads) as one triangle mesh.
+    """Load any surface mesh trimesh or pyvista reads (OBJ, PLY, STL, glTF / GLB, VTK's .vtk / .vtp, ...)
+    as one triangle mesh (``path_detail.encode.meshfile.read_trimesh``).
 
-    Scenes are concatenated into a single mesh. UVs come from the file; a mesh without UVs is
-    parametrized with xatlas (``uv_source == "xatlas"``, ``charts`` set).
+    Scenes and blocks are concatenated into a single mesh. UVs come from the file (VTK data: its texture
+    coordinates); a mesh without UVs is parametrized with xatlas (``uv_source == "xatlas"``, ``charts``
+    set). Volumes, point clouds and lines raise :class:`InputError` (one line).
     """
     mesh = read_trimesh(path)
     uv = file_uv(mesh)
@@ -273,9 +275,10 @@ def vertex_curvature(
 
 
 def _material_of(mesh: trimesh.Trimesh) -> Material | None:
-    """The file's material as Blinn-Phong (MTL ``Kd``/``Ks``/``Ns`` exactly; glTF PBR approximated)."""
+    """The file's material as Blinn-Phong (MTL ``Kd``/``Ks``/``Ns`` exactly; glTF PBR approximated); None for
+    files read through pyvista (VTK data carries no material)."""
     mat = getattr(mesh.visual, "material", None)
-    if mat is None:
+    if mat is None or mesh.metadata.get("reader") == "pyvista":
         return None
 
     def rgb(value, default):

@@ -94,3 +94,143 @@ def test_bad_mesh_is_input_error(tmp_path):
     empty.write_text("# nothing\n")
     with pytest.raises(InputError):
         load_mesh(empty)
+
+
+# --- any surface file trimesh or pyvista reads ------------------------------------------------------------
+
+
+def _plane_polydata(uv_name: str | None = "Texture Coordinates", active: bool = True):
+    """samples/plane.obj as a pyvista PolyData: the same points, triangles, normals and (optionally) UVs."""
+    import pyvista as pv
+
+    tm = trimesh.load_mesh(SAMPLES / "plane.obj", process=False)
+    faces = np.hstack([np.full((len(tm.faces), 1), 3), tm.faces]).ravel()
+    poly = pv.PolyData(np.asarray(tm.vertices, dtype=np.float64), faces)
+    poly.point_data["Normals"] = np.asarray(tm.vertex_normals, dtype=np.float64)
+    poly.point_data.active_normals_name = "Normals"
+    if uv_name is not None:
+        uv = np.asarray(tm.visual.uv, dtype=np.float64)
+        if active:
+            poly.active_texture_coordinates = uv
+            poly.point_data.active_texture_coordinates_name = uv_name
+        else:
+            poly.point_data[uv_name] = uv
+    return poly
+
+
+@pytest.mark.parametrize(("name", "uv_name", "active"), [
+    ("plane.vtk", "Texture Coordinates", True),   # legacy VTK, active texture coordinates (globe.vtk's layout)
+    ("plane.vtp", "Texture Coordinates", False),  # XML PolyData, only a point array named so
+    ("plane_uv.vtp", "UV", False),
+])
+def test_vtk_files_keep_their_texture_coordinates(tmp_path, name, uv_name, active):
+    import pyvista as pv
+
+    path = tmp_path / name
+    _plane_polydata(uv_name, active).save(path)
+    if not active:
+        assert pv.read(path).active_texture_coordinates is None  # found by its name, not as the active array
+    ref, got = load_mesh(SAMPLES / "plane.obj"), load_mesh(path)
+    assert got.uv_source == "file" and got.charts is None and got.material is None
+    np.testing.assert_array_equal(got.faces, ref.faces)
+    np.testing.assert_allclose(got.positions, ref.positions, atol=1e-6)
+    np.testing.assert_allclose(got.uvs, ref.uvs, atol=1e-6)
+    np.testing.assert_allclose(got.normals, ref.normals, atol=1e-6)
+    np.testing.assert_allclose(got.tangents, ref.tangents, atol=1e-5)
+
+
+@pytest.mark.parametrize("name", ["sphere.stl", "sphere.vtp", "quads.vtk"])
+def test_files_without_uvs_get_xatlas_and_polygons_are_triangulated(tmp_path, name):
+    import pyvista as pv
+
+    mesh = pv.Sphere(theta_resolution=12, phi_resolution=8)
+    if name == "quads.vtk":
+        plane = pv.Plane(i_resolution=3, j_resolution=2)  # 6 quads
+        mesh = pv.PolyData(plane.points, plane.faces)  # without its texture coordinates
+    mesh.save(tmp_path / name)
+    m = load_mesh(tmp_path / name)
+    assert m.uv_source == "xatlas" and m.charts >= 1
+    assert m.uvs.min() >= 0.0 and m.uvs.max() <= 1.0
+    if name == "quads.vtk":
+        assert len(m.faces) == 12
+    else:
+        assert len(m.faces) == mesh.n_cells
+
+
+def _non_surfaces(tmp_path):
+    import pyvista as pv
+
+    grid = pv.ImageData(dimensions=(3, 3, 3))
+    grid.cast_to_unstructured_grid().save(tmp_path / "volume.vtu")
+    grid.save(tmp_path / "volume.vti")
+    pv.PolyData(np.random.default_rng(1).random((20, 3))).save(tmp_path / "cloud.vtp")
+    trimesh.PointCloud(np.random.default_rng(2).random((20, 3))).export(tmp_path / "cloud.ply")
+    pv.MultipleLines(points=[[0, 0, 0], [1, 0, 0], [1, 1, 0]]).save(tmp_path / "lines.vtk")
+    (tmp_path / "garbage.vtk").write_bytes(np.random.default_rng(3).bytes(400))
+    return {"volume.vtu": "volume mesh", "volume.vti": "volume mesh", "cloud.vtp": "point cloud",
+            "cloud.ply": "point cloud", "lines.vtk": "only lines", "garbage.vtk": "cannot read mesh"}
+
+
+def test_volumes_point_clouds_and_lines_are_refused_in_one_line(tmp_path):
+    for name, says in _non_surfaces(tmp_path).items():
+        with pytest.raises(InputError, match=says) as err:
+            load_mesh(tmp_path / name)
+        assert "\n" not in str(err.value) and name in str(err.value)
+
+
+@pytest.mark.parametrize("name", ["volume.vtu", "cloud.vtp", "lines.vtk"])
+def test_render_refuses_them_with_exit_2_and_one_line(tmp_path, name):
+    import subprocess
+    import sys
+
+    says = _non_surfaces(tmp_path)[name]
+    out = tmp_path / "out.png"
+    proc = subprocess.run([sys.executable, "-m", "path_detail.cli.main", "render", str(tmp_path / name),
+                           "-o", str(out), "--size", "16x16"], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2, proc.stderr
+    lines = [ln for ln in proc.stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1 and says in lines[0], proc.stderr
+    assert not out.exists()
+
+
+def test_world_paths_carry_onto_a_vtk_mesh_as_onto_the_obj(tmp_path):
+    """encode --mesh reads meshes through the same reader: a .vtk copy of the plane gives the same paths."""
+    from path_detail.encode.worldpaths import parse_world_scene
+
+    _plane_polydata().save(tmp_path / "plane.vtk")
+    doc = {"format": "path-detail/paths", "version": 1, "paths": [],
+           "profiles": {"v": {"points": [[-0.5, 0.0], [0.0, -0.5], [0.5, 0.0]]}},
+           "world_paths": [{"points3d": [[-0.6, 0.0, 0.3], [0.2, 0.0, -0.1], [0.7, 0.0, 0.5]], "profile": "v",
+                            "width": 0.03, "depth": 0.01}]}
+    a = parse_world_scene(doc, SAMPLES / "plane.obj").scene
+    b = parse_world_scene(doc, tmp_path / "plane.vtk").scene
+    assert len(a.paths) == len(b.paths) == 1
+    assert a.paths[0].model_dump() == b.paths[0].model_dump()
+
+
+def test_a_render_after_a_pyvista_read_gives_the_same_pixels(ctx, tmp_path):
+    """VTK only disturbs the GL context when it renders (DESIGN.md); reading must not: the same plane read
+    by trimesh and by pyvista renders the same pixels, and so does the trimesh one rendered again after."""
+    from path_detail.render.camera import orbit_camera
+    from path_detail.render.detail import load_detail
+    from path_detail.render.renderer import Renderer
+
+    detail = load_detail(SAMPLES / "plane.paths.json")
+
+    def render(mesh):
+        cam = orbit_camera(mesh.centre, mesh.radius, (25.0, 45.0, 1.4), 35.0, (48, 48))
+        r = Renderer(mesh, (48, 48), detail, ctx=ctx)
+        try:
+            return r.render(cam, (60.0, 45.0)).color
+        finally:
+            r.release()
+
+    obj = load_mesh(SAMPLES / "plane.obj")
+    before = render(obj)
+    _plane_polydata().save(tmp_path / "plane.vtk")
+    vtk_mesh = load_mesh(tmp_path / "plane.vtk")
+    from_vtk = render(vtk_mesh)
+    after = render(obj)
+    assert before[..., :3].std() > 0.01  # a real picture, not a blank frame
+    np.testing.assert_array_equal(after, before)
+    np.testing.assert_allclose(from_vtk, before, atol=1e-4)
