@@ -19,10 +19,9 @@ from pathlib import Path
 from typing import Annotated
 
 import typer
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
-from .common import UsageError, console, handles_errors, out, write_report
+from .common import UsageError, console, handles_errors, out, progress, write_report
 
 QUICK_SCENE = "bricks.paths.json"
 
@@ -91,14 +90,13 @@ def bench(
     t0 = time.perf_counter()
     tmp = Path(tempfile.mkdtemp(prefix=".bench-", dir=output.parent if output.parent.exists() else None))
     try:
-        with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
-                      console=console, transient=True) as bar:
+        with progress() as bar:
             task = bar.add_task("bench", total=None)
 
-            def progress(text: str, total: int) -> None:
+            def step(text: str, total: int) -> None:
                 bar.update(task, description=text, total=total, advance=1)
 
-            results = bs.run_bench(paths, cfg, tmp, progress=progress, vectorize_timer=timer, vectorize_note=why)
+            results = bs.run_bench(paths, cfg, tmp, progress=step, vectorize_timer=timer, vectorize_note=why)
         output.mkdir(parents=True, exist_ok=True)
         for f in tmp.iterdir():
             shutil.move(str(f), output / f.name)

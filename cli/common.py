@@ -14,6 +14,7 @@ from typing import Any
 
 import typer
 from rich.console import Console
+from rich.markup import escape
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
 console = Console(stderr=True, highlight=False)
@@ -26,20 +27,45 @@ class UsageError(ValueError):
 
 def fail(message: str) -> None:
     """Print one clear line and exit with code 2."""
-    console.print(f"[bold red]error:[/] {message}", soft_wrap=True)
+    console.print(f"[bold red]error:[/] {escape(message)}", soft_wrap=True)
     raise typer.Exit(code=2)
+
+
+#: Keyword arguments of the commands that name something they write: the option's name, and whether
+#: the destination may be a folder (``-o`` of ``demo``, ``bench`` and ``render --turntable … -o frames/``).
+DESTINATIONS = {"output": ("-o", True), "report": ("--report", False), "svg": ("--svg", False),
+                "overlay_png": ("--overlay", False)}
+
+
+def check_destination(path: str | os.PathLike[str], option: str, *, folder_ok: bool = False) -> None:
+    """Raise :class:`UsageError` unless ``path`` can be made: it is not a folder (unless ``folder_ok``),
+    and its closest existing ancestor is a folder this process may write in."""
+    path = Path(path)
+    if path.is_dir() and not folder_ok:
+        raise UsageError(f"{option} {path}: is a folder")
+    existing = next(p for p in (path.parent, *path.parent.parents) if p.exists())
+    if not existing.is_dir():
+        raise UsageError(f"{option} {path}: {existing} is not a folder")
+    if not os.access(existing, os.W_OK | os.X_OK):
+        raise UsageError(f"{option} {path}: cannot write in {existing}")
 
 
 def handles_errors(fn: Callable[..., Any]) -> Callable[..., Any]:
     """Turn the project's input errors into one line and exit 2, never a traceback.
 
     Any ``ValueError`` subclass named ``InputError`` (each stage defines one) or :class:`UsageError`
-    is caught; so are ``OSError`` (unreadable/unwritable files) and ``MemoryError``.
+    is caught; so are ``OSError`` (unreadable/unwritable files) and ``MemoryError``. Before the command
+    runs, every destination it was given (the keyword arguments in :data:`DESTINATIONS`) is checked with
+    :func:`check_destination`, so that a ``--report`` that cannot be written fails before the command has
+    written its other outputs, not after.
     """
 
     @wraps(fn)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
         try:
+            for name, (option, folder_ok) in DESTINATIONS.items():
+                if isinstance(kwargs.get(name), os.PathLike | str):
+                    check_destination(kwargs[name], option, folder_ok=folder_ok)
             return fn(*args, **kwargs)
         except typer.Exit:
             raise
@@ -61,22 +87,42 @@ def _one_line(exc: BaseException) -> str:
 
 @contextlib.contextmanager
 def atomic_output(dest: str | os.PathLike[str]) -> Iterator[Path]:
-    """Yield a temporary path beside ``dest`` (same suffix); rename it onto ``dest`` only on success."""
+    """Yield a temporary path beside ``dest`` (same suffix); rename it onto ``dest`` only on success.
+
+    On any exception inside the block the temporary file is removed, ``dest`` is left as it was (absent,
+    or its previous content), and folders made for it are removed again; an ``OSError`` that names the
+    temporary file is re-raised naming ``dest`` instead.
+    """
     dest = Path(dest)
+    made = [p for p in (dest.parent, *dest.parent.parents) if not p.exists()]
     dest.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{dest.stem}.", suffix=dest.suffix or ".tmp", dir=dest.parent)
-    os.close(fd)
-    tmp_path = Path(tmp)
+    tmp_path: Path | None = None
     try:
-        yield tmp_path
+        fd, tmp = tempfile.mkstemp(prefix=f".{dest.stem}.", suffix=dest.suffix or ".tmp", dir=dest.parent)
+        os.close(fd)
+        tmp_path = Path(tmp)
+        try:
+            yield tmp_path
+        except OSError as exc:  # say which output failed, not which temporary name
+            if exc.filename is not None and Path(exc.filename) == tmp_path:
+                exc.filename = str(dest)
+            elif exc.filename is None and exc.args and isinstance(exc.args[0], str):
+                exc.args = (exc.args[0].replace(str(tmp_path), str(dest)), *exc.args[1:])
+            raise
         # mkstemp makes the file private (0600); give the output the usual permissions under the umask
         umask = os.umask(0)
         os.umask(umask)
         os.chmod(tmp_path, 0o666 & ~umask)
         os.replace(tmp_path, dest)
+        made = []
     finally:
-        if tmp_path.exists():
+        if tmp_path is not None and tmp_path.exists():
             tmp_path.unlink()
+        for folder in made:  # innermost first; stop at the first one something else has filled
+            try:
+                folder.rmdir()
+            except OSError:
+                break
 
 
 def write_json(dest: str | os.PathLike[str], data: Any) -> None:
@@ -100,6 +146,7 @@ def progress() -> Progress:
         TimeElapsedColumn(),
         console=console,
         transient=True,
+        disable=not console.is_terminal,  # else rich ends the hidden bar with an empty line
     )
 
 

@@ -45,6 +45,22 @@ def _write(path: Path, pixels: np.ndarray, channel_names: Sequence[str] | None, 
         raise OSError(f"{path}: write failed ({out.geterror()})")
 
 
+def _check_complete(path: Path) -> None:
+    """Raise ``OSError`` unless ``path`` decodes to the end: OpenImageIO's PNG writer reports a failed
+    write (a full disk) only in ``geterror()``, which the TIFF writer fills on success too."""
+    import warnings
+
+    from PIL import Image
+
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # Pillow warns of what it then fails on
+            with Image.open(path) as im:
+                im.load()
+    except OSError as exc:
+        raise OSError(f"{path}: write failed (the file does not read back: {exc})") from None
+
+
 def write_image(path: str | Path, rgb: np.ndarray, format_suffix: str | None = None,
                 attributes: dict[str, object] | None = None) -> None:
     """Write ``rgb`` ``(H, W, 3|4) float32`` linear: sRGB 8-bit for display formats, float for EXR.
@@ -61,6 +77,7 @@ def write_image(path: str | Path, rgb: np.ndarray, format_suffix: str | None = N
         pix = np.clip(pix, 0.0, 1.0)
         _write(path, np.round(pix * 255.0).astype(np.uint8), None, "uint8", attributes,
                format_name=suffix.lstrip("."))
+        _check_complete(path)
     else:
         raise OSError(f"{path}: unknown image format (use .png, .tif, .jpg or .exr)")
 

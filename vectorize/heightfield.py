@@ -66,6 +66,8 @@ def read_image(path: str | Path, alpha: str = "ignore", max_size: int = DEFAULT_
     """
     if alpha not in ("ignore", "mask", "height"):
         raise InputError(f"alpha: expected ignore, mask or height (got {alpha!r})")
+    if max_size < 1:
+        raise InputError(f"max_size: expected at least 1 px (got {max_size})")
     path = str(path)
     if not Path(path).is_file():
         raise InputError(f"{path}: no such file")
