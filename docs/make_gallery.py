@@ -36,6 +36,7 @@ SHOTS = [
     ("rings", "cylinder", "rings", (30, 20, 2.2), "cylinder: rings at a seam"),
     ("scratches", "sphere", "scratches", (40, 15, 1.6), "sphere: scratches"),
     ("blob", "blob_nouv", "cracks", (30, 30, 2.2), "no UVs: xatlas"),
+    ("rounded_box", "rounded_box", "rounded_box", (40, 30, 2.2), "drawn in 3D: encode --mesh"),
 ]
 
 
@@ -73,6 +74,8 @@ def main() -> None:
         tiles.append(_label(img, caption))
         print(f"gallery-{name}.png", flush=True)
     cols = 4
+    blank = np.full_like(tiles[0], 0x1b)  # fills the last row
+    tiles += [blank] * (-len(tiles) % cols)
     rows = [np.concatenate(tiles[i : i + cols], axis=1) for i in range(0, len(tiles), cols)]
     sheet = np.concatenate(rows, axis=0)
     write_srgb8(OUT / "gallery.png", sheet)

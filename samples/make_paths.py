@@ -199,12 +199,59 @@ def ornament():
     return {**HEADER, "profiles": {"engrave": v_groove(0.008, 0.008)}, "paths": paths}
 
 
+def _on_box(d, exponent: float = 8.0, half: float = 0.5):
+    """The point of samples/rounded_box.obj's surface (``|x|^p + |y|^p + |z|^p = 1``, half-size 0.5) in
+    direction ``d``."""
+    r = sum(abs(c) ** exponent for c in d) ** (1.0 / exponent)
+    return [round(half * c / r, 6) for c in d]
+
+
+def rounded_box_world():
+    """Detail authored on the rounded box in 3D (``world_paths``, carried onto its six face charts by
+    ``encode --mesh``): two grooves around its sides and one over its top and bottom, crossing them on
+    the front and back faces (X crossings), every one continuous across the charts' seams and round the
+    rounded edges, and a ring engraved on the top face."""
+    n = 96
+
+    def ring(fn):
+        return [_on_box(fn(2 * math.pi * k / n)) for k in range(n)]
+
+    band = {"profile": "v", "material": "steel", "closed": True, "width": 0.045, "depth": 0.03}
+    world = [
+        {"id": "upper", "points3d": ring(lambda a: (math.cos(a), 0.32, math.sin(a))), **band},
+        {"id": "lower", "points3d": ring(lambda a: (math.cos(a), -0.32, math.sin(a))), **band},
+        {"id": "meridian", "points3d": ring(lambda a: (0.0, math.cos(a), math.sin(a))), **band},
+        {"id": "top-ring", "closed": True, "profile": "v", "width": 0.03, "depth": 0.02,
+         "points3d": [[round(0.22 * math.cos(2 * math.pi * k / 48), 6), 0.5,
+                       round(0.22 * math.sin(2 * math.pi * k / 48), 6)] for k in range(48)]},
+    ]
+    return {**HEADER, "profiles": {"v": v_groove(0.5, 0.5)},
+            "materials": {"steel": {"diffuse": [0.45, 0.47, 0.5], "specular": [0.5, 0.5, 0.5], "shininess": 48}},
+            "paths": [], "world_paths": world}
+
+
+def carried_onto(doc: dict, mesh_file: Path) -> dict:
+    """``doc`` with its ``world_paths`` carried onto ``mesh_file``'s UVs as ``encode --mesh`` carries them
+    (``encode/worldpaths.py``): a texture-space paths.json any renderer of that mesh reads as a sidecar."""
+    from path_detail.encode.worldpaths import WorldPath, convert_path, load_surface
+
+    surface = load_surface(mesh_file)
+    paths = list(doc["paths"])
+    for i, raw in enumerate(doc["world_paths"]):
+        wp = WorldPath.model_validate(raw)
+        extent = max(abs(x) for x, _ in doc["profiles"][wp.profile]["points"])
+        paths += convert_path(wp, surface, where=f"world_paths[{i}]", index=i, extent=extent).paths
+    return {k: v for k, v in doc.items() if k != "world_paths"} | {"paths": paths}
+
+
 SCENES = {"bricks": bricks, "crossing": crossing, "square": square, "one-sided": one_sided,
           "curve": curve, "letters": letters, "cracks": cracks, "overhang": overhang, "scratches": scratches,
           "rings": rings, "ornament": ornament}
 #: sidecars: ``<model>.paths.json`` next to ``<model>.obj`` is what ``path-detail render <model>.obj`` draws
-SIDECARS = {"plane": "bricks", "cylinder": "rings", "sphere": "scratches", "blob_nouv": "cracks",
-            "rounded_box": "square"}
+SIDECARS = {"plane": "bricks", "cylinder": "rings", "sphere": "scratches", "blob_nouv": "cracks"}
+#: detail authored in 3D on a model: ``<model>.world.json`` (``world_paths``, the input of ``encode --mesh``)
+#: and its sidecar ``<model>.paths.json``, the same paths carried onto the model's UVs
+WORLD = {"rounded_box": rounded_box_world}
 
 
 def _rounded(x):
@@ -241,6 +288,11 @@ def main() -> None:
         (HERE / f"{name}.paths.json").write_text(json.dumps(_rounded(fn()), indent=1) + "\n")
     for model, scene in SIDECARS.items():
         (HERE / f"{model}.paths.json").write_text(json.dumps(_rounded(SCENES[scene]()), indent=1) + "\n")
+    for model, fn in WORLD.items():
+        doc = _rounded(fn())
+        (HERE / f"{model}.world.json").write_text(json.dumps(doc, indent=1) + "\n")
+        sidecar = _rounded(carried_onto(doc, HERE / f"{model}.obj"))
+        (HERE / f"{model}.paths.json").write_text(json.dumps(sidecar, indent=1) + "\n")
     write_ornament_map()
 
 

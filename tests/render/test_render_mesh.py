@@ -234,3 +234,27 @@ def test_a_render_after_a_pyvista_read_gives_the_same_pixels(ctx, tmp_path):
     assert before[..., :3].std() > 0.01  # a real picture, not a blank frame
     np.testing.assert_array_equal(after, before)
     np.testing.assert_allclose(from_vtk, before, atol=1e-4)
+
+
+def test_the_rounded_box_sidecar_is_its_world_paths_carried_onto_it():
+    """samples/rounded_box.paths.json is what encode --mesh makes of samples/rounded_box.world.json (so the
+    sample cannot drift from its 3D source), and its pieces cross every chart they should."""
+    import json
+
+    from path_detail.encode.paths import parse_scene
+    from path_detail.encode.worldpaths import load_world_scene
+
+    stats: dict = {}
+    carried = load_world_scene(SAMPLES / "rounded_box.world.json", SAMPLES / "rounded_box.obj", stats=stats).scene
+    sidecar = parse_scene(json.loads((SAMPLES / "rounded_box.paths.json").read_text())).scene
+    assert stats["world_paths"] == 4 and stats["seam_splits"] == 12
+    assert [p.id for p in carried.paths] == [p.id for p in sidecar.paths]
+    for a, b in zip(carried.paths, sidecar.paths, strict=True):
+        np.testing.assert_allclose(a.start, b.start, atol=2e-6)
+        assert len(a.segments) == len(b.segments)
+        np.testing.assert_allclose(a.width, b.width, atol=1e-6)  # the sidecar keeps 6 decimals
+    # a piece in each of the four side charts for each band: columns of the 3 x 2 layout hold 2 faces each
+    mesh = load_mesh(SAMPLES / "rounded_box.obj")
+    assert mesh.uv_source == "file"
+    charts = {(int(p.start[0] * 3), int(p.start[1] * 2)) for p in sidecar.paths if p.id.startswith("upper/")}
+    assert len(charts) == 4
