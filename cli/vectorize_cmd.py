@@ -70,7 +70,8 @@ def vectorize(
             base = result.field.height if result.field is not None else np.zeros((result.height, result.width))
             overlay.write(tmp, base, result)
     s = result.stats
-    report_data = {"input": str(image), "output": str(dest), **s, "warnings": result.warnings}
+    report_data = {"input": str(image), "output": str(dest), **s, "warnings": result.warnings,
+                   "mostly_ridges": ridges_note(s, invert, features) is not None}
     write_report(report, report_data)
     if s["paths"] == 0:
         out.print(f"{image.name}: no grooves or ridges found (flat or noise only); wrote an empty scene to {dest}")
@@ -81,6 +82,23 @@ def vectorize(
         f"{s['junctions']} junctions, {s['ends']} ends, {s['tapers']} tapers; "
         f"fit rms {s['fit_rms_px']:.3f} px; {s['seconds']:.2f} s"
     )
+    note = ridges_note(s, invert, features)
+    if note:
+        out.print(note, soft_wrap=True)
+
+
+def ridges_note(stats: dict, invert: bool, features: str) -> str | None:
+    """The summary's line when most of what was found are ridges (raised above the mid-level): which way
+    the map was read, and ``--invert`` to read it the other way (a depth map, light joints in a photo)."""
+    ridges, total = int(stats.get("ridges", 0)), int(stats.get("paths", 0))
+    if features != "both" or total == 0 or 2 * ridges <= total:
+        return None
+    if invert:
+        return (f"note: most of what was found are ridges ({ridges} of {total} paths): with --invert the dark "
+                "lines are read as raised; if they are grooves, run again without --invert")
+    return (f"note: most of what was found are ridges ({ridges} of {total} paths): the light lines are read as "
+            "raised above the mid-level; if they are grooves, cracks or joints (a depth map, or light mortar "
+            "in a photo), run again with --invert")
 
 
 def register(app: typer.Typer) -> None:

@@ -83,3 +83,55 @@ def test_bad_inputs_exit_2_and_write_nothing(tmp_path, write_image) -> None:
         assert r.exit_code == 2, (args, r.output)
         assert "Traceback" not in r.output and r.output.strip().count("\n") == 0, r.output
         assert set(p.name for p in tmp_path.iterdir()) == before  # nothing written, no temp files left
+
+
+def _colour_mask(px: np.ndarray, rgb: tuple[int, int, int], tol: float = 60.0) -> np.ndarray:
+    return np.linalg.norm(px[..., :3].astype(np.float64) - rgb, axis=-1) < tol
+
+
+def test_mostly_ridges_says_so_and_names_invert(tmp_path, write_image) -> None:
+    case, h = clean("ridges")
+    src = write_image("ridges.png", synth.to_image(h, 0.1, 0.5), oiio.UINT16)  # light is high: ridges
+    r = runner.invoke(app, ["vectorize", src, "--scale", "0.1", "--report", str(tmp_path / "r.json")])
+    assert r.exit_code == 0, r.output
+    text = " ".join(r.output.split())
+    assert "most of what was found are ridges (2 of 2 paths)" in text and "run again with --invert" in text
+    assert json.loads((tmp_path / "r.json").read_text())["mostly_ridges"] is True
+    # with --invert the same file reads as grooves: no note
+    r = runner.invoke(app, ["vectorize", src, "--scale", "0.1", "--invert", "-o", str(tmp_path / "i.json")])
+    assert r.exit_code == 0 and "most of what was found" not in r.output
+    # grooves (the bricks): no note either
+    r = runner.invoke(app, ["vectorize", _bricks_png(write_image), "--scale", "0.1", "--report",
+                            str(tmp_path / "b.json")])
+    assert r.exit_code == 0 and "--invert" not in r.output
+    assert json.loads((tmp_path / "b.json").read_text())["mostly_ridges"] is False
+
+
+def test_overlay_colours_ridges_and_grooves_apart_with_a_legend(tmp_path, write_image) -> None:
+    from path_detail.vectorize.overlay import GROOVE, RIDGE
+
+    _, ridges = clean("ridges")
+    _, grooves = clean("straight")
+    assert ridges.shape == grooves.shape
+    h = np.hstack([ridges, grooves])  # ridges on the left half, grooves on the right
+    src = write_image("mixed.exr", synth.to_image(h, 0.1, 0.5))
+    out = tmp_path / "o.png"
+    r = runner.invoke(app, ["vectorize", src, "--scale", "0.1", "--overlay", str(out), "-o", str(tmp_path / "m.json")])
+    assert r.exit_code == 0, r.output
+    px = oiio.ImageBuf(str(out)).get_pixels(oiio.UINT8)
+    H, W = px.shape[:2]
+    assert (H, W) == (h.shape[0] * 3, h.shape[1] * 3)  # scaled to about 1024 px, nothing added around it
+    # the legend: its text (235 grey, lighter than any height shown), and inside its box a swatch of each colour
+    text = (px[..., :3] == 235).all(-1)
+    ys, xs = np.nonzero(text)
+    assert len(ys) > 50
+    box = np.zeros((H, W), bool)
+    box[ys.min() - 12 : ys.max() + 12, max(xs.min() - 40, 0) : xs.max() + 8] = True
+    assert box.mean() < 0.1  # a corner, not the picture
+    g, rdg = _colour_mask(px, GROOVE), _colour_mask(px, RIDGE)
+    assert (g & box).sum() > 5 and (rdg & box).sum() > 5
+    # outside it, ridges drawn only on the left half and grooves only on the right
+    left = np.zeros((H, W), bool)
+    left[:, : W // 2] = True
+    assert (rdg & left & ~box).sum() > 200 and (g & left & ~box).sum() == 0
+    assert (g & ~left & ~box).sum() > 200 and (rdg & ~left & ~box).sum() == 0
