@@ -91,7 +91,7 @@ def atomic_output(dest: str | os.PathLike[str]) -> Iterator[Path]:
 
     On any exception inside the block the temporary file is removed, ``dest`` is left as it was (absent,
     or its previous content), and folders made for it are removed again; an ``OSError`` that names the
-    temporary file is re-raised naming ``dest`` instead.
+    temporary file, or no file, is re-raised as one that names ``dest``.
     """
     dest = Path(dest)
     made = [p for p in (dest.parent, *dest.parent.parents) if not p.exists()]
@@ -104,11 +104,10 @@ def atomic_output(dest: str | os.PathLike[str]) -> Iterator[Path]:
         try:
             yield tmp_path
         except OSError as exc:  # say which output failed, not which temporary name
-            if exc.filename is not None and Path(exc.filename) == tmp_path:
-                exc.filename = str(dest)
-            elif exc.filename is None and exc.args and isinstance(exc.args[0], str):
-                exc.args = (exc.args[0].replace(str(tmp_path), str(dest)), *exc.args[1:])
-            raise
+            renamed = _naming(exc, tmp_path, dest)
+            if renamed is None:
+                raise
+            raise renamed from exc
         # mkstemp makes the file private (0600); give the output the usual permissions under the umask
         umask = os.umask(0)
         os.umask(umask)
@@ -123,6 +122,16 @@ def atomic_output(dest: str | os.PathLike[str]) -> Iterator[Path]:
                 folder.rmdir()
             except OSError:
                 break
+
+
+def _naming(exc: OSError, tmp: Path, dest: Path) -> OSError | None:
+    """``exc`` said of ``dest`` where it names ``tmp`` or no file at all (None: leave it as it is)."""
+    named = exc.filename
+    if exc.errno is not None and (named is None or isinstance(named, str | os.PathLike) and Path(named) == tmp):
+        return OSError(exc.errno, exc.strerror or os.strerror(exc.errno), str(dest))  # the errno's subclass
+    if exc.errno is None and len(exc.args) == 1 and str(tmp) in str(exc.args[0]):
+        return OSError(str(exc.args[0]).replace(str(tmp), str(dest)))
+    return None
 
 
 def write_json(dest: str | os.PathLike[str], data: Any) -> None:
