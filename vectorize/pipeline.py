@@ -146,9 +146,9 @@ def vectorize_heights(h: np.ndarray, opts: Options | None = None, labels: np.nda
     skel_px: list[np.ndarray] = []
     node_hw: dict[tuple[float, int], float] = {}
     for sign, mask in passes:
-        g = skeleton.skeleton_graph(mask, opts.min_length)
-        t = stage("skeleton", t)
         depth = (sign * fld.residual_smooth).astype(np.float32)
+        g = skeleton.skeleton_graph(mask, opts.min_length, depth)
+        t = stage("skeleton", t)
         chains = centerline.build_chains(g, depth, (height, width))
         jn = {n for n in g.nodes if g.degree(n) >= 3}
         for n in jn:
@@ -190,7 +190,7 @@ def vectorize_heights(h: np.ndarray, opts: Options | None = None, labels: np.nda
     seconds = time.perf_counter() - t_all
     ends = [p for fp in fitted if not fp.chain.closed for p, node in
             ((fp.segs[0].p0, fp.chain.start_node), (fp.segs[-1].p1, fp.chain.end_node))
-            if not _is_junction_end(fp, node, junctions)]
+            if not _is_junction_end(fp, node, node_hw)]
     used_j = _used_junctions(fitted, junctions)
     rms = _fit_rms(fitted)
     skel_rms = _skeleton_rms(fitted, skel_px)
@@ -365,11 +365,10 @@ def _avoid(fp: FittedPath, g: skeleton.Graph, junctions: set[int]) -> list[tuple
     return out
 
 
-def _is_junction_end(fp: FittedPath, node: int | None, junctions: list[np.ndarray]) -> bool:
-    if node is None:
-        return False
-    p = fp.segs[0].p0 if node == fp.chain.start_node else fp.segs[-1].p1
-    return any(np.linalg.norm(p - j) <= 2.0 * fp.chain.half_width + 2.0 for j in junctions)
+def _is_junction_end(fp: FittedPath, node: int | None, junction_nodes: dict[tuple[float, int], float]) -> bool:
+    """Whether the path ends on a junction of its pass's graph (not merely near one: a curve may stop
+    beside a crossing)."""
+    return node is not None and (fp.sign, node) in junction_nodes
 
 
 def _used_junctions(paths: list[FittedPath], junctions: list[np.ndarray]) -> list[np.ndarray]:

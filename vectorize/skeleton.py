@@ -11,8 +11,15 @@ edges. The graph is then cleaned, in this order, until nothing changes:
 - nodes left with two edges are dissolved (their edges joined);
 - isolated chains shorter than ``min_length`` are dropped (specks of noise).
 
+When the feature's depth is given, the mask's necks are told from strokes first (:func:`cut_necks`): where
+the depth along the skeleton falls below ``NECK_FRACTION`` of what it reaches on both sides within a few
+half-widths (a cap that touches another groove's flank, two caps that almost meet), the skeleton is cut
+into two ends, and a piece left on a junction is then a spur like any other.
+
 Short gaps are bridged: two ends within ``GAP_FACTOR`` half-widths (at least ``GAP_MIN_PX``) whose
-directions point at each other (within ``GAP_ANGLE_DEG``) are joined.
+directions point at each other (within ``GAP_ANGLE_DEG``) are joined -- unless, when the depth is given,
+it falls below ``NECK_FRACTION`` of the ends' depth across the gap (the ends of two strokes, not a stroke
+broken by noise).
 
 Coordinates: pixel chains are ``(n, 2) int`` arrays of ``[row, col]``; node positions are ``(x, y)``
 floats in pixels with ``x = col + 0.5``, ``y = row + 0.5`` (y down).
@@ -28,11 +35,20 @@ import numpy as np
 from scipy import ndimage
 from scipy.spatial import cKDTree
 from skimage.morphology import skeletonize
+from skimage.segmentation import watershed
 
 SPUR_FACTOR = 1.6
 GAP_FACTOR = 3.0
 GAP_MIN_PX = 4.0
 GAP_ANGLE_DEG = 35.0
+#: where two strokes' regions meet lower than this fraction of their depth near it, they are two strokes
+#: (a cap that stops at another groove's edge, two caps that almost meet), and a gap is bridged only where
+#: the depth holds up as much. Two V grooves meet at 0 where one's cap tip touches the other's edge and at
+#: half depth where its end point does, but blur lifts shallow passes: a cap tip half a pixel into the
+#: other's flank meets it at ~0.45 on a clean map (joined: a T), one that stops at the edge below 0.35 (cut).
+#: 0.35 keeps handwriting whose ink lightens along a stroke in one piece (scikit-image's text.png; 0.4 cuts
+#: a stroke there).
+NECK_FRACTION = 0.35
 
 _OFFS = [(-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1)]
 
@@ -124,14 +140,20 @@ class Graph:
         return e.pixels if e.a == start else e.pixels[::-1]
 
 
-def skeleton_graph(mask: np.ndarray, min_length: float = 6.0) -> Graph:
-    """Thin ``mask`` ``(H, W) bool`` and build the cleaned graph (see the module docstring)."""
+def skeleton_graph(mask: np.ndarray, min_length: float = 6.0, depth: np.ndarray | None = None) -> Graph:
+    """Thin ``mask`` ``(H, W) bool`` and build the cleaned graph (see the module docstring). ``depth``
+    ``(H, W)``, positive into the features, lets necks be cut and real gaps stay open."""
     mask = np.asarray(mask, dtype=bool)
     half = cv2.distanceTransform(mask.astype(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
+    if depth is not None:
+        cut = cut_necks(mask, depth, half)
+        if (cut != mask).any():
+            mask = cut
+            half = cv2.distanceTransform(mask.astype(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
     skel = skeletonize(mask)
     g = _trace(skel, half)
     clean(g, min_length)
-    bridge_gaps(g)
+    bridge_gaps(g, depth)
     clean(g, min_length)
     for n in g.nodes.values():
         n.xy = n.centroid()
@@ -295,6 +317,92 @@ def _dissolve(g: Graph, nid: int, inc: list[int]) -> None:
     g.add_edge(a, b, chain)
 
 
+def _reach(hw: float) -> float:
+    """How far (px) along a stroke of half-width ``hw`` its full depth is looked for on either side of a
+    neck: a cap reaches full depth a half-width in, another groove's centre lies a half-width beyond."""
+    return 2.5 * max(hw, 1.0) + 3.0
+
+
+def cut_necks(mask: np.ndarray, depth: np.ndarray, half: np.ndarray | None = None) -> np.ndarray:
+    """The mask ``(H, W) bool`` with its necks cut: a one-pixel line wherever two strokes' regions meet
+    lower than ``NECK_FRACTION`` of the depth each reaches near the meeting.
+
+    The mask is split by a watershed of the depth from its cores (pixels at least ``NECK_FRACTION`` of the
+    deepest point within :func:`_reach`); where two regions meet, the pass between them is the deepest
+    pixel of the line that parts them. A pass that holds up (a stroke whose depth varies, a shallow groove
+    running into a deep one) joins the regions again; a low one (a cap beside another groove's flank, two
+    caps that almost meet) stays cut. ``half``: the mask's distance transform, when at hand."""
+    mask = np.asarray(mask, dtype=bool)
+    d = np.where(mask, np.asarray(depth, dtype=np.float32), 0.0)
+    if mask.sum() < 2:
+        return mask
+    if half is None:
+        half = cv2.distanceTransform(mask.astype(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
+    r = _reach(float(half.max()))
+    ri = int(math.ceil(r))
+    local = ndimage.maximum_filter(d, size=2 * ri + 1, mode="nearest")
+    core = mask & (d >= NECK_FRACTION * local) & (d > 0)
+    eight = np.ones((3, 3), bool)
+    markers, n = ndimage.label(core, structure=eight)
+    if n < 2:
+        return mask
+    # only the mask's pieces that hold two cores or more can have a neck
+    pieces, n_pieces = ndimage.label(mask, structure=eight)
+    first = ndimage.labeled_comprehension(pieces, markers, np.arange(1, n + 1), lambda v: v[0], int, 0)
+    shared = np.bincount(first, minlength=n_pieces + 1) >= 2
+    shared[0] = False
+    if not shared.any():
+        return mask
+    ws = watershed(-d, markers, mask=shared[pieces], connectivity=2, watershed_line=True)
+    line = shared[pieces] & (ws == 0)
+    if not line.any():
+        return mask
+    # the regions each line pixel parts (its 3x3 neighbourhood's labels)
+    rr, cc = np.nonzero(line)
+    h, w = mask.shape
+    pad = np.pad(ws, 1)
+    nb = np.stack([pad[1 + dr + rr, 1 + dc + cc] for dr in (-1, 0, 1) for dc in (-1, 0, 1)], axis=1)
+    passes: dict[tuple[int, int], list[int]] = {}
+    for k in range(len(rr)):
+        labs = sorted(set(nb[k][nb[k] > 0].tolist()))
+        for x in range(len(labs)):
+            for y in range(x + 1, len(labs)):
+                passes.setdefault((labs[x], labs[y]), []).append(k)
+    parent = list(range(n + 1))
+
+    def root(a: int) -> int:
+        while parent[a] != a:
+            parent[a] = parent[parent[a]]
+            a = parent[a]
+        return a
+
+    for (a, b), ks in passes.items():
+        ka = np.asarray(ks)
+        top = float(d[rr[ka], cc[ka]].max())
+        r0, r1 = max(0, int(rr[ka].min()) - ri), min(h, int(rr[ka].max()) + ri + 1)
+        c0, c1 = max(0, int(cc[ka].min()) - ri), min(w, int(cc[ka].max()) + ri + 1)
+        win, dw = ws[r0:r1, c0:c1], d[r0:r1, c0:c1]
+        near = min(float(dw[win == a].max(initial=0.0)), float(dw[win == b].max(initial=0.0)))
+        if top >= NECK_FRACTION * near:
+            parent[root(a)] = root(b)
+    roots = np.array([root(k) for k in range(n + 1)])
+    lab = np.where(nb > 0, roots[nb], 0)
+    lo = np.where(lab > 0, lab, n + 1).min(axis=1)
+    parts = (lab.max(axis=1) > lo) & (lo <= n)
+    out = mask.copy()
+    out[rr[parts], cc[parts]] = False
+    return out
+
+
+def _end_depth(g: Graph, nid: int, depth: np.ndarray) -> float:
+    """The deepest point of an end node's chain within :func:`_reach` of it."""
+    chain = g.edge_chain(g.incident(nid)[0], nid)
+    px = np.concatenate([np.asarray(g.nodes[nid].pixels, int).reshape(-1, 2), chain.reshape(-1, 2)])
+    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(px, axis=0), axis=1))])
+    px = px[s <= _reach(g.node_half_width(nid))]
+    return float(depth[px[:, 0], px[:, 1]].max())
+
+
 def end_direction(g: Graph, nid: int, reach: float = 6.0) -> np.ndarray:
     """Unit (x, y) direction in which an end node's chain leaves the feature (outward)."""
     eid = g.incident(nid)[0]
@@ -310,8 +418,9 @@ def end_direction(g: Graph, nid: int, reach: float = 6.0) -> np.ndarray:
     return v / n if n > 0 else v
 
 
-def bridge_gaps(g: Graph) -> int:
-    """Join pairs of ends that face each other across a short gap; returns how many were joined."""
+def bridge_gaps(g: Graph, depth: np.ndarray | None = None) -> int:
+    """Join pairs of ends that face each other across a short gap, where the ``depth`` (when given) holds
+    up across it; returns how many were joined."""
     deg = _degrees(g)
     ends = [n for n in g.nodes if deg.get(n, 0) == 1]
     if len(ends) < 2:
@@ -333,6 +442,13 @@ def bridge_gaps(g: Graph) -> int:
             continue
         u = d / dist
         if dirs[a] @ u >= cos_max and dirs[b] @ (-u) >= cos_max:
+            if depth is not None:
+                t = np.linspace(0.0, 1.0, int(math.ceil(dist * 2)) + 1)
+                xy = pos[a] + t[:, None] * d
+                rc = np.clip(np.floor(xy[:, ::-1]).astype(int), 0, np.array(depth.shape) - 1)
+                ref = min(_end_depth(g, a, depth), _end_depth(g, b, depth))
+                if depth[rc[:, 0], rc[:, 1]].min() < NECK_FRACTION * ref:
+                    continue
             pairs.append((dist, a, b))
     used: set[int] = set()
     joined = 0

@@ -381,6 +381,91 @@ def ridges(w: int = 160) -> Case:
     return Case("ridges", w, w, b.doc, ends=ends, curved=True)
 
 
+# --- hard junctions (issue 16): ends and junctions closer together than a groove's width -----------------
+
+
+def cross_end(w: int = 160) -> Case:
+    """Curve ends beside an X crossing, within a groove's width of both arms: one curve's cap tip stops at
+    an arm's edge, its side a fraction of a pixel from the other arm's edge; another points at the crossing
+    and stops a pixel short of the arms. Their masks merge with the crossing's; neither curve meets it: the
+    truth has the X and two isolated ends."""
+    b = _Builder(w, w)
+    v = b.profile("v", v_profile(3.0, _depth(2.5, w)))
+    cx, cy = 80.6, 80.3
+    b.path((15.5, cy), [((145.2, cy),)], v)
+    b.path((cx, 15.5), [((cx, 145.2),)], v)
+    b.path((20.4, 140.6), [((40.0, 95.0), (74.4, 86.8))], v)
+    b.path((140.3, 25.5), [((110.0, 30.0), (87.4, 73.6))], v)
+    ends = [(15.5, cy), (145.2, cy), (cx, 15.5), (cx, 145.2), (20.4, 140.6), (74.4, 86.8), (140.3, 25.5),
+            (87.4, 73.6)]
+    return Case("cross_end", w, w, b.doc, junctions=[(cx, cy)], ends=ends, curved=True)
+
+
+def cross_t(w: int = 160) -> Case:
+    """A T whose stem starts inside an X crossing (five branches at one point), the stem a curve that
+    starts a pixel off the crossing point."""
+    b = _Builder(w, w)
+    v = b.profile("v", v_profile(3.0, _depth(2.5, w)))
+    b.path((15.5, 40.2), [((145.3, 120.7),)], v)
+    b.path((15.5, 120.4), [((145.3, 40.9),)], v)
+    cx, cy = _cross((15.5, 40.2), (145.3, 120.7), (15.5, 120.4), (145.3, 40.9))
+    b.path((cx + 0.7, cy + 0.9), [((84.0, 120.0), (110.3, 148.6))], v)
+    ends = [(15.5, 40.2), (145.3, 120.7), (15.5, 120.4), (145.3, 40.9), (110.3, 148.6)]
+    return Case("cross_t", w, w, b.doc, junctions=[(cx, cy)], ends=ends, curved=True)
+
+
+def near_ends(w: int = 160) -> Case:
+    """Ends that almost meet: two collinear grooves whose caps stop half a pixel apart, two perpendicular
+    ones (an open corner) with a pixel between the caps, and a groove ending a pixel short of another's
+    side. Six ends' worth of near misses, no junction."""
+    b = _Builder(w, w)
+    v = b.profile("v", v_profile(3.0, _depth(2.5, w)))
+    b.path((15.4, 30.3), [((76.8, 30.3),)], v)
+    b.path((83.3, 30.3), [((145.1, 30.3),)], v)  # cap tips 0.5 px apart (end to end 6.5 px)
+    b.path((20.2, 60.5), [((70.6, 60.5),)], v)
+    b.path((75.6, 65.5), [((75.6, 120.4),)], v)  # the caps a pixel apart (ends 7.1 px apart)
+    b.path((100.5, 60.2), [((100.5, 145.3),)], v)
+    b.path((144.6, 100.7), [((107.5, 100.7),)], v)  # cap tip 1 px from the vertical groove's edge
+    ends = [(15.4, 30.3), (76.8, 30.3), (83.3, 30.3), (145.1, 30.3), (20.2, 60.5), (70.6, 60.5), (75.6, 65.5),
+            (75.6, 120.4), (100.5, 60.2), (100.5, 145.3), (144.6, 100.7), (107.5, 100.7)]
+    return Case("near_ends", w, w, b.doc, ends=ends)
+
+
+def three_way(w: int = 192) -> Case:
+    """Three grooves meeting at one point, twice: a Y (three ends at one point, no straight pair) and a
+    star (three straight grooves crossing at one point: six branches)."""
+    b = _Builder(w, w)
+    v = b.profile("v", v_profile(3.0, _depth(2.5, w)))
+    y0 = (60.3, 62.6)
+    ends = []
+    for ang, length in ((90.0, 45.0), (205.0, 48.0), (330.0, 45.0)):
+        a = math.radians(ang)
+        e = (y0[0] + length * math.cos(a), y0[1] - length * math.sin(a))
+        b.path(y0, [(e,)], v)
+        ends.append(e)
+    s0 = (132.7, 134.4)
+    for ang in (10.0, 70.0, 130.0):
+        a = math.radians(ang)
+        d = (45.0 * math.cos(a), -45.0 * math.sin(a))
+        p, q = (s0[0] - d[0], s0[1] - d[1]), (s0[0] + d[0], s0[1] + d[1])
+        b.path(p, [(q,)], v)
+        ends += [p, q]
+    return Case("three_way", w, w, b.doc, junctions=[y0, s0], ends=ends)
+
+
+def _cross(a0: tuple[float, float], a1: tuple[float, float], b0: tuple[float, float],
+           b1: tuple[float, float]) -> tuple[float, float]:
+    """Where the lines through ``a0 a1`` and ``b0 b1`` cross."""
+    p, r = np.asarray(a0, float), np.subtract(a1, a0)
+    q, s = np.asarray(b0, float), np.subtract(b1, b0)
+
+    def cross(u: np.ndarray, v: np.ndarray) -> float:
+        return float(u[0] * v[1] - u[1] * v[0])
+
+    x = p + cross(q - p, s) / cross(r, s) * r
+    return float(x[0]), float(x[1])
+
+
 def with_base(case: Case, kind: str = "tilt", amount: float = 1.0, ramp: float = 12.0) -> Case:
     """The same case on a tilted (``tilt``), uneven (``uneven``) or two-level (``levels``) base;
     ``amount`` scales the height difference relative to the deepest feature (1: about two to four
@@ -419,4 +504,5 @@ def dense_engraving(w: int = 2048, seed: int = 0) -> Case:
     return Case("dense", w, w, b.doc)
 
 
-CASES = {f.__name__: f for f in (straight, arcs, bricks, grid, cracks, letters, ridges)}
+CASES = {f.__name__: f for f in (straight, arcs, bricks, grid, cracks, letters, ridges, cross_end, cross_t, near_ends,
+                                 three_way)}

@@ -17,10 +17,13 @@ from conftest import clean, noisy
 from path_detail.encode.paths import parse_scene
 from path_detail.vectorize import compare, pipeline, synth
 
-CLEAN = ["straight", "arcs", "bricks", "grid", "cracks", "letters", "ridges"]
+#: ends and junctions closer together than a groove's width (issue 16): a curve end beside an X crossing,
+#: a T whose stem starts inside a crossing, ends that almost meet, three grooves meeting at one point
+HARD = ["cross_end", "cross_t", "near_ends", "three_way"]
+CLEAN = ["straight", "arcs", "bricks", "grid", "cracks", "letters", "ridges", *HARD]
 NOISY = [("straight", "tilt"), ("arcs", "uneven"), ("bricks", "tilt"), ("bricks", "uneven"),
          ("grid", "levels"), ("letters", "tilt"), ("ridges", "uneven"), ("cracks", "tilt"),
-         ("straight", "levels")]
+         ("straight", "levels"), *((name, "tilt") for name in HARD)]
 
 _results: dict[str, dict] = {}
 
@@ -56,6 +59,14 @@ def _check_structure(m: dict) -> None:
     assert (m["lines"], m["quadratics"]) == (m["lines_truth"], m["quadratics_truth"])
 
 
+def _check_nodes(m: dict) -> None:
+    """The hard-junction cases are what the suite's junction and end counts are about: each holds them
+    exactly on its own (an end beside a crossing is no junction, two ends that almost meet are not one
+    path)."""
+    assert m["junctions_matched"] == m["junctions_truth"] == m["junctions_found"]
+    assert m["ends_matched"] == m["ends_truth"] == m["ends_found"]
+
+
 @pytest.mark.parametrize("name", CLEAN)
 def test_clean(name: str) -> None:
     case, h = clean(name)
@@ -68,6 +79,8 @@ def test_clean(name: str) -> None:
     assert (m["quadratics"] > 0) == case.curved
     # at least as accurate as the baseline
     assert m["chamfer_px"] <= m["baseline"]["chamfer_px"]
+    if name in HARD:
+        _check_nodes(m)
 
 
 @pytest.mark.parametrize("name,base", NOISY)
@@ -84,6 +97,8 @@ def test_noisy(name: str, base: str) -> None:
     assert m["width_error_median"] <= NOISY_SIZE_ERROR_MEDIAN
     assert m["depth_error_median"] <= NOISY_SIZE_ERROR_MEDIAN
     _check_structure(m)
+    if name in HARD:
+        _check_nodes(m)
 
 
 def test_baseline_fails_on_tilt() -> None:
