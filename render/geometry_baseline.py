@@ -10,10 +10,11 @@ the path renderer's height scale).
 The drawing (:class:`GeometryRenderer`, moderngl in this process, ``render/shaders/geometry.glsl``) shares
 the path renderer's shading: its Blinn-Phong (``shading.glsl``) with the same light direction, light colour
 and ambient term, the material table of the relief maps (each fragment takes the material of the texel it
-lies on), the flat normal of each triangle, and shadows from a shadow map (an orthographic depth pass
-from the light, fitted to the part of the mesh the camera sees), where the path shader traces its
-detail toward the light. So at a close view its error against the reference falls as ``density`` rises:
-the comparison measures the geometry, not the lights. One frame is both passes.
+lies on), the flat normal of each triangle turned as the base mesh's smooth normal turns from its own
+flat triangles (so the base shades smooth, as in the path renderer), and shadows from a shadow map (an
+orthographic depth pass from the light, fitted to the part of the mesh the camera sees), where the path
+shader traces its detail toward the light. So at a close view its error against the reference falls as
+``density`` rises: the comparison measures the geometry, not the lights. One frame is both passes.
 """
 
 from __future__ import annotations
@@ -48,22 +49,24 @@ class GeometryUnavailable(RuntimeError):
 
 @dataclass
 class DisplacedMesh:
-    """``points`` ``(n, 3) float32`` displaced, world; ``normals`` ``(n, 3) float32`` the base surface's unit
-    normal at each point; ``uvs`` ``(n, 2) float32`` the base UV; ``faces`` ``(m, 3) int64``."""
+    """``points`` ``(n, 3) float32`` displaced, world; ``base`` ``(n, 3) float32`` the same points before
+    displacement; ``normals`` ``(n, 3) float32`` the base surface's unit (smooth) normal at each point;
+    ``uvs`` ``(n, 2) float32`` the base UV; ``faces`` ``(m, 3) int64``."""
 
     points: np.ndarray
+    base: np.ndarray
     normals: np.ndarray
     uvs: np.ndarray
     faces: np.ndarray
 
     def interleaved(self) -> np.ndarray:
-        """``(n, 8) float32``: position, normal, uv (the layout of ``geometry.glsl``)."""
-        return np.hstack([self.points, self.normals, self.uvs]).astype(np.float32)
+        """``(n, 11) float32``: position, base position, normal, uv (the layout of ``geometry.glsl``)."""
+        return np.hstack([self.points, self.base, self.normals, self.uvs]).astype(np.float32)
 
     @property
     def nbytes(self) -> int:
-        """GPU bytes of the vertex buffer (8 float32 a vertex) and the index buffer (uint32)."""
-        return int(len(self.points) * 8 * 4 + self.faces.shape[0] * 3 * 4)
+        """GPU bytes of the vertex buffer (11 float32 a vertex) and the index buffer (uint32)."""
+        return int(len(self.points) * 11 * 4 + self.faces.shape[0] * 3 * 4)
 
 
 @dataclass
@@ -115,7 +118,7 @@ def displaced_mesh(mesh: MeshData, maps: ReliefMaps, density: int) -> DisplacedM
     n = n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-12)
     h = _bilinear(maps.height, uv)
     p = v + n * ((h - maps.h_top) * np.sqrt(s[:, 0] * s[:, 1]))[:, None]
-    return DisplacedMesh(p.astype(np.float32), n.astype(np.float32), uv.astype(np.float32), f)
+    return DisplacedMesh(p.astype(np.float32), v.astype(np.float32), n.astype(np.float32), uv.astype(np.float32), f)
 
 
 def _ortho(left: float, right: float, bottom: float, top: float, near: float, far: float) -> np.ndarray:
@@ -175,7 +178,7 @@ def shadow_map_size(size: tuple[int, int]) -> int:
 
 def _vertex_array(ctx: moderngl.Context, program: moderngl.Program, vbo, ibo):
     parts, names = [], []
-    for name, n in (("in_position", 3), ("in_normal", 3), ("in_uv", 2)):
+    for name, n in (("in_position", 3), ("in_base", 3), ("in_normal", 3), ("in_uv", 2)):
         if name in program:
             parts.append(f"{n}f")
             names.append(name)

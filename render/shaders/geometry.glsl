@@ -6,7 +6,8 @@
 // builds the depth-only program of the shadow map (an orthographic view from the light).
 //
 // Shading per fragment: the flat normal of its triangle (from the screen derivatives of the world
-// position, turned to the side of the base surface's normal), the material of the texel it lies on
+// position), turned by the rotation from the undisplaced triangle's flat normal to the base mesh's
+// smooth normal (so the base shades smooth, as in the path renderer, and only the displacement facets), the material of the texel it lies on
 // (the relief maps' material index, nearest), lit when the light is above the base surface, above the
 // facet and not blocked in the shadow map (the path shader's rule of section 5.6, with real occluders).
 
@@ -24,14 +25,17 @@
 
 uniform mat4 u_view_projection;   // the camera's, or the light's in the depth pass
 in vec3 in_position;              // displaced point, world
-in vec3 in_normal;                // the base surface's normal there (unit)
+in vec3 in_base;                  // the point before displacement (on the base mesh's triangles)
+in vec3 in_normal;                // the base surface's (smooth) normal there (unit)
 in vec2 in_uv;                    // the base surface's UV there
 out vec3 v_position;
+out vec3 v_base;
 out vec3 v_normal;
 out vec2 v_uv;
 
 void main() {
     v_position = in_position;
+    v_base = in_base;
     v_normal = in_normal;
     v_uv = in_uv;
     gl_Position = u_view_projection * vec4(in_position, 1.0);
@@ -57,6 +61,7 @@ uniform vec3 u_mat_specular[GEOMETRY_MATERIALS];
 uniform float u_mat_shininess[GEOMETRY_MATERIALS];
 
 in vec3 v_position;
+in vec3 v_base;
 in vec3 v_normal;
 in vec2 v_uv;
 
@@ -76,13 +81,25 @@ float shadow_lit(vec3 p, vec3 n) {
 #endif
 }
 
+// The unit normal of the plane spanned by a position's screen derivatives, on the side of `side`.
+vec3 facet_normal(vec3 p, vec3 side) {
+    vec3 n = cross(dFdx(p), dFdy(p));
+    n = length(n) > 0.0 ? normalize(n) : side;
+    return dot(n, side) < 0.0 ? -n : n;
+}
+
+// v turned by the rotation that takes unit a to unit b (Rodrigues; a = -b cannot occur here).
+vec3 turn(vec3 v, vec3 a, vec3 b) {
+    vec3 k = cross(a, b);
+    return v + cross(k, v) + cross(k, cross(k, v)) / max(1.0 + dot(a, b), 1e-6);
+}
+
 void main() {
-    vec3 dx = dFdx(v_position);
-    vec3 dy = dFdy(v_position);
     vec3 base = normalize(v_normal);
-    vec3 n = cross(dx, dy);
-    n = length(n) > 0.0 ? normalize(n) : base;
-    if (dot(n, base) < 0.0) n = -n;
+    // the displaced triangle's facet, turned as the smooth base normal is turned from the base
+    // triangle's facet: the base mesh shades smooth, as in the path renderer; the displacement's facets
+    // tilt it
+    vec3 n = normalize(turn(facet_normal(v_position, base), facet_normal(v_base, base), base));
     if (!gl_FrontFacing) {  // two-sided, as surface.glsl: open meshes show their inside
         n = -n;
         base = -base;

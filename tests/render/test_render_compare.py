@@ -136,6 +136,24 @@ def test_geometry_baseline_shares_the_renderers_shading(methods):
     assert flip_error(ref, flat.color)[0] > flips[128] + 0.002  # the shadow map darkens what the reference does
 
 
+def test_geometry_baseline_shades_a_curved_base_smooth(methods):
+    """On the cylinder (48 flat sides) the base between the grooves shades as the path renderer's smooth
+    base does, not as the base mesh's flat facets."""
+    from path_detail.render.geometry_baseline import render_geometry
+
+    mesh = load_mesh(SAMPLES / "cylinder.obj")
+    ms = MethodSet(mesh, methods.scene, methods.detail, (48, 48), map_cache=False)
+    try:
+        cam = orbit_camera(mesh.centre, mesh.radius, (10.0, 10.0, 0.8), 35.0, (48, 48))  # fills the frame
+        ref = ms.reference(cam, (60.0, 50.0), samples=1).color
+        g = render_geometry(mesh, ms.maps(64), cam, (60.0, 50.0), 64, frames=1, warmup=0)
+        diff = np.abs(g.color - ref).max(-1)
+        assert np.median(diff) < 1e-4  # flat facets: 0.011
+        assert (diff > 0.01).mean() < 0.05  # the grooves' pixels only (flat facets: half the image)
+    finally:
+        ms.release()
+
+
 def test_compare_runs_the_geometry_baseline(methods):
     cam = orbit_camera(methods.mesh.centre, methods.mesh.radius, (30.0, 40.0, 1.5), 35.0, methods.size)
     comp = compare(methods, ["geometry64"], cam, (60.0, 50.0), reference_samples=1, frames=1, warmup=0)
