@@ -59,6 +59,9 @@ def bench(
     frames: Annotated[int | None, typer.Option("--frames", min=1, help="Timed frames (median).")] = None,
     geometry: Annotated[int | None, typer.Option("--geometry", min=0, help="Density of the geometry baseline "
                                                  "(0: skip).")] = None,
+    cpu_reference: Annotated[int | None, typer.Option("--cpu-reference", min=0, max=1024,
+                                                      help="Image side for timing the exact CPU method against "
+                                                      "the shader (0: skip; default 128, --quick 64).")] = None,
     report: Annotated[Path | None, typer.Option("--report", help="Also write the results JSON here.")] = None,
 ) -> None:
     """Benchmark the path shader against relief mapping (and geometry): time, error, memory."""
@@ -80,6 +83,8 @@ def bench(
         cfg.frames = frames
     if geometry is not None:
         cfg.geometry = geometry or None
+    if cpu_reference is not None:
+        cfg.cpu_reference_size = cpu_reference or None
     paths = list(scenes or [])
     if not paths and (quick or tiny):
         paths = [bs.SAMPLES / QUICK_SCENE]
@@ -110,6 +115,13 @@ def bench(
         met = "not measured" if t["met"] is None else ("met" if t["met"] else "MISSED")
         table.add_row(t["scene"], t["view"], t["target"], met, t["detail"])
     out.print(table)
+    from path_detail.render.bench_report import cpu_speedups
+
+    ups = cpu_speedups(results)
+    if ups is not None:
+        n = results["cpu_reference"][0]["size"]
+        out.print(f"exact CPU method: the shader is {ups} faster on the same {n}² images "
+                  f"(paper: over {bs.PAPER_CPU_SPEEDUP:,.0f}×)")
     for note in results["notes"]:
         console.print(f"[yellow]note:[/] {note}", soft_wrap=True)
     for skip in results["skipped"]:

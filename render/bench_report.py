@@ -125,6 +125,37 @@ def _met(m: bool | None) -> str:
     return "not measured" if m is None else ("**met**" if m else "**missed**")
 
 
+def cpu_speedups(results: dict) -> str | None:
+    """The shader's speed-up over the exact CPU method in a run as text (``"58×"``, ``"41–220×"``), or None."""
+    ups = [r["speedup"] for r in results.get("cpu_reference") or []]
+    if not ups:
+        return None
+    lo, hi = f"{min(ups):,.0f}", f"{max(ups):,.0f}"
+    return f"{lo}×" if lo == hi else f"{lo}–{hi}×"
+
+
+def cpu_reference_lines(results: dict) -> list[str]:
+    """The markdown section of the exact CPU method against the shader (empty when not measured)."""
+    rows = results.get("cpu_reference") or []
+    if not rows:
+        return []
+    n = rows[0]["size"]
+    lines = ["", "## Against the exact CPU method", "",
+             f"The CPU reference (`render/reference_image.py`: each pixel's ray marched through the solid's "
+             f"point-membership test and bisected to its surface, numpy on one process) and the path shader "
+             f"(point sampling, no shadows: the reference traces none) draw the same {n}² image of each view; "
+             f"CPU: the wall time of that image; shader: median ms/frame after the image. The shader is "
+             f"**{cpu_speedups(results)}** faster here; the paper reports more than "
+             f"{rows[0]['paper_speedup']:,.0f}× over its exact method (a GPU against a CPU).", "",
+             "| scene | view | image | covered pixels | CPU reference s | shader ms/frame | speed-up | paper | "
+             "hit heights agree |", "|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        agree = "—" if r["agree"] is None else f"{100 * r['agree']:.1f}%"
+        lines.append(f"| {r['scene']} | {r['view']} | {r['size']}² | {r['pixels']} | {r['cpu_seconds']:.2f} | "
+                     f"{r['shader_ms']:.1f} | **{r['speedup']:,.0f}×** | {r['paper_speedup']:,.0f}× | {agree} |")
+    return lines
+
+
 def write_markdown(results: dict, dest: Path) -> None:
     cfg = results["config"]
     lines = [
@@ -150,6 +181,7 @@ def write_markdown(results: dict, dest: Path) -> None:
     lines += ["## Targets (issue 6)", "", "| scene | view | target | result | numbers |", "|---|---|---|---|---|"]
     for t in results["targets"]:
         lines.append(f"| {t['scene']} | {t['view']} | {t['target']} | {_met(t['met'])} | {t['detail']} |")
+    lines += cpu_reference_lines(results)
     lines += ["", "## Accuracy against time", ""]
     for p in results.get("plots", []):
         if p.startswith("accuracy-"):

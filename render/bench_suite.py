@@ -20,7 +20,10 @@ What it measures, per scene and view (close, middle, far, grazing):
   elevations;
 - the specialized shader variant against the generic (all-on) one;
 - encode time of each scene, and the vectorize time of its rasterized height map (a callback from the
-  CLI, since ``render`` does not import ``vectorize``).
+  CLI, since ``render`` does not import ``vectorize``);
+- the exact CPU method (``render/reference_image.py``: the point-membership march of the solid, bisected to
+  its surface) against the path shader's point sampling on the same image, at ``cpu_reference_size``² for
+  each view of a scene on ``samples/plane.obj``: the shader's speed-up beside the paper's 1500×.
 
 Every ratio is between methods measured in the same run on the same context.
 """
@@ -49,6 +52,10 @@ from .renderer import Renderer, RenderOptions
 SAMPLES = Path(__file__).resolve().parents[1] / "samples"
 DEFAULT_SCENES = ("bricks.paths.json", "crossing.paths.json", "curve.paths.json", "letters.paths.json")
 LIGHT = (60.0, 50.0)
+
+#: the paper's speed-up of its shader over the exact CPU method of its reference [17] (section 6, Figure 13)
+PAPER_CPU_SPEEDUP = 1500.0
+H_AGREE_TOL = 1e-4  # texture units: a shader hit height "agrees" with the CPU reference's this closely
 
 #: the paper's Table 1 (GeForce 8800): figure, fps, memory in KB, grid / data texture resolution
 PAPER_TABLE1 = [
@@ -83,6 +90,7 @@ class BenchConfig:
     grid_elevations: tuple[float, ...] = (80.0, 45.0, 15.0)
     geometry: int | None = 512  # density of the geometry baseline (None: skip)
     variants: bool = True
+    cpu_reference_size: int | None = 128  # image side for the exact CPU method and its shader rival (None: skip)
 
     @classmethod
     def quick(cls) -> BenchConfig:
@@ -90,19 +98,20 @@ class BenchConfig:
         return cls(preset="quick", size=256, views={"close": (20.0, 55.0, 0.55), "middle": (30.0, 40.0, 1.5)},
                    resolutions=(256, 512), samples=(4,), reference_samples=16, frames=3, warmup=1,
                    map_supersample=2, grid_sweep=(8, 32, 128), grid_elevations=(80.0, 45.0, 15.0),
-                   geometry=None)
+                   geometry=None, cpu_reference_size=64)
 
     @classmethod
     def tiny(cls) -> BenchConfig:
         """For tests: a few seconds."""
         return cls(preset="tiny", size=48, views={"middle": (30.0, 40.0, 1.5)}, resolutions=(64,), samples=(4,),
                    reference_samples=4, frames=1, warmup=0, map_supersample=1, grid_sweep=(8, 32),
-                   grid_elevations=(80.0, 15.0), geometry=None)
+                   grid_elevations=(80.0, 15.0), geometry=None, cpu_reference_size=16)
 
 
 @dataclass
 class Scene:
-    """One bench scene: its name, mesh, parsed paths scene and encoding."""
+    """One bench scene: its name, mesh, parsed paths scene and encoding; ``on_plane`` when the mesh is
+    ``samples/plane.obj`` (the only mesh the exact CPU method marches)."""
 
     name: str
     source: str
@@ -110,6 +119,7 @@ class Scene:
     scene: object
     encoded: object
     encode_seconds: float
+    on_plane: bool = False
 
 
 def load_bench_scene(path: str | Path, plane: Path | None = None) -> Scene:
@@ -121,9 +131,11 @@ def load_bench_scene(path: str | Path, plane: Path | None = None) -> Scene:
         raise InputError(f"{path}: no such scene file")
     name = path.name.lower()
     if name.endswith((".paths.json", ".json", ".svg")):
-        mesh = load_mesh(plane or SAMPLES / "plane.obj")
+        mesh_path = Path(plane or SAMPLES / "plane.obj")
+        mesh = load_mesh(mesh_path)
         detail_path = path
     else:
+        mesh_path = path
         mesh = load_mesh(path)
         side = find_sidecar(path)
         if side is None or side.suffix.lower() == ".exr":
@@ -138,7 +150,8 @@ def load_bench_scene(path: str | Path, plane: Path | None = None) -> Scene:
         times.append(time.perf_counter() - t0)
     stem = detail_path.name.split(".")[0]
     label = stem if detail_path == path else f"{path.stem}+{stem}"
-    return Scene(label, str(path), mesh, scene, res, statistics.median(times))
+    on_plane = mesh_path.resolve() == (SAMPLES / "plane.obj").resolve()
+    return Scene(label, str(path), mesh, scene, res, statistics.median(times), on_plane)
 
 
 def pareto(points: list[tuple[float, float]]) -> list[int]:
@@ -181,12 +194,12 @@ def run_bench(scenes: list[str | Path], cfg: BenchConfig, out_dir: str | Path,
         "config": {**asdict(cfg), "views": {k: list(v) for k, v in cfg.views.items()}},
         "gl_renderer": gl_renderer(ctx), "gl_version": ctx.version_code, "machine": platform.machine(),
         "cpus": _cpus(), "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
-        "scenes": [], "accuracy": [], "memory": [], "grid_sweep": [], "variants": [], "skipped": [],
-        "notes": [],
+        "scenes": [], "accuracy": [], "memory": [], "grid_sweep": [], "variants": [], "cpu_reference": [],
+        "skipped": [], "notes": [],
     }
     loaded = [load_bench_scene(p) for p in paths]
     specs = _specs(cfg)
-    steps_total = len(loaded) * (len(cfg.views) + 2 + bool(cfg.variants)) + 1
+    steps_total = len(loaded) * (len(cfg.views) + 2 + bool(cfg.variants) + bool(cfg.cpu_reference_size)) + 1
     step = 0
 
     def tick(text: str) -> None:
@@ -245,6 +258,13 @@ def run_bench(scenes: list[str | Path], cfg: BenchConfig, out_dir: str | Path,
         if cfg.variants:
             tick(f"{sc.name}: specialized vs generic")
             results["variants"].append(_variants(sc, detail, cfg))
+        if cfg.cpu_reference_size:
+            tick(f"{sc.name}: the exact CPU method")
+            if sc.on_plane:
+                results["cpu_reference"] += _cpu_reference(sc, detail, cfg)
+            else:
+                results["skipped"].append(f"exact CPU method on {sc.name}: the CPU reference marches only "
+                                          "samples/plane.obj's tile")
         tick(f"{sc.name}: vectorize")
         if vectorize_timer is not None:
             hm = methods.maps(cfg.resolutions[0]).height
@@ -307,6 +327,43 @@ def _variants(sc: Scene, detail, cfg: BenchConfig) -> dict:
         r.release()
     row["speedup"] = row["generic_ms"] / row["specialized_ms"]
     return row
+
+
+def _cpu_reference(sc: Scene, detail, cfg: BenchConfig) -> list[dict]:
+    """The exact CPU method against the path shader on the same image, per view.
+
+    Both draw each view at ``cpu_reference_size``² (the CPU reference takes seconds per image there): the
+    CPU reference's wall time of one image (:func:`render.reference_image.reference`: camera rays, the
+    march and bisection, feature ids; the solid's set-up not counted), and the shader's median ms/frame of
+    point sampling without shadows (the reference traces none), after the image it draws. ``agree``: the
+    share of pixels both cover whose hit heights agree within :data:`H_AGREE_TOL`.
+    """
+    from path_detail.encode.solid import Solid
+
+    from .reference_image import reference
+
+    n = int(cfg.cpu_reference_size)
+    size = (n, n)
+    solid = Solid(sc.encoded.elements)
+    r = Renderer(sc.mesh, size, detail, RenderOptions(shadows=False))
+    rows = []
+    try:
+        for view_name, view in cfg.views.items():
+            cam = orbit_camera(sc.mesh.centre, sc.mesh.radius, view, 35.0, size)
+            t0 = time.perf_counter()
+            ref = reference(solid, cam)
+            cpu_s = time.perf_counter() - t0
+            frame = r.render(cam, LIGHT)
+            ms = r.time(cam, LIGHT, frames=cfg.frames, warmup=cfg.warmup).ms_per_frame
+            covered = ref.hit & (frame.hit[..., 3] > 0)
+            agree = float((np.abs(frame.hit[..., 0] - ref.h)[covered] < H_AGREE_TOL).mean()) if covered.any() else None
+            rows.append({"scene": sc.name, "view": view_name, "size": n, "pixels": int(ref.hit.sum()),
+                         "cpu_seconds": cpu_s, "shader_ms": ms, "speedup": cpu_s * 1e3 / ms,
+                         "paper_speedup": PAPER_CPU_SPEEDUP, "agree": agree,
+                         "shader": "path (1 spp), no shadows"})
+    finally:
+        r.release()
+    return rows
 
 
 def _grid_sweep(sc: Scene, cfg: BenchConfig) -> list[dict]:

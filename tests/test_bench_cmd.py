@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 
+import pytest
 from typer.testing import CliRunner
 
 from path_detail.cli.main import app
@@ -43,6 +44,16 @@ def test_bench_runs_on_one_scene(tmp_path, monkeypatch):
     md = (out / "bench.md").read_text()
     assert "GL renderer" in md and "## Targets" in md
     assert json.loads(rep.read_text())["targets"] == data["targets"]
+    # the exact CPU method on the same image as the shader, each view, a positive measured ratio
+    cpu = data["cpu_reference"]
+    assert [r["view"] for r in cpu] == list(BenchConfig.tiny().views)
+    for r in cpu:
+        assert r["size"] == BenchConfig.tiny().cpu_reference_size and r["pixels"] > 0
+        assert r["cpu_seconds"] > 0 and r["shader_ms"] > 0
+        assert r["speedup"] == pytest.approx(r["cpu_seconds"] * 1e3 / r["shader_ms"]) and r["speedup"] > 0
+        assert r["paper_speedup"] == 1500 and r["agree"] > 0.9  # the two draw the same surface
+    assert "## Against the exact CPU method" in md and f"{cpu[0]['speedup']:,.0f}×" in md
+    assert "exact CPU method" in res.output
     assert list((tmp_path / "cache" / "relief").glob("*.npz"))  # the maps were cached
 
 
