@@ -11,7 +11,7 @@ cached), else a sidecar next to the model (``model.exr``, ``model.paths.json``, 
 none (the base surface). ``--aov`` writes ``OUT.<name>.exr`` beside the output.
 
 The image is drawn once: the summary and ``--report`` give the time from the command's start to the
-written image (load, GL context, compile, draw, write). ``--time`` (or ``--frames N`` / ``--warmup N``)
+written image (start: imports; load, GL context, compile, draw, write). ``--time`` (or ``--frames N`` / ``--warmup N``)
 then also times that many more frames for ms/frame. ``--compare`` times each method (its label is a
 measured ratio): the median of ``COMPARE_FRAMES`` frames after the image it shows. ``--turntable`` draws
 each frame once and reports the medians of those draws.
@@ -96,6 +96,7 @@ def render(
     width, height = cam.parse_size(size)
     view_t = cam.parse_view(view)
     light_t = cam.parse_light(light)
+    t_started = time.perf_counter() - t_start  # imports and arguments
 
     with Timer() as t_load:
         mesh = load_mesh(model)
@@ -144,7 +145,7 @@ def render(
             with atomic_output(dest) as tmp:
                 write_aov(tmp, frame, name)
             written.append(f"{dest} ({name})")
-    seconds = {"load": t_load.seconds, "context": t_context.seconds, "compile": t_compile.seconds,
+    seconds = {"start": t_started, "load": t_load.seconds, "context": t_context.seconds, "compile": t_compile.seconds,
                "draw": t_draw.seconds, "write": t_write.seconds, "to_image": time.perf_counter() - t_start}
     timing = None
     if timed:
@@ -166,7 +167,8 @@ def render(
     table.add_row("image", f"{width}×{height} · view {view_t[0]:g},{view_t[1]:g},{view_t[2]:g} · "
                   f"light {light_t[0]:g},{light_t[1]:g}")
     sampling = f"--aa, {aa_samples} supersamples where CSG is needed" if aa else f"{passes} spp"
-    table.add_row("time", f"{seconds['to_image']:.2f} s to the written image (load {seconds['load']:.2f} · "
+    table.add_row("time", f"{seconds['to_image']:.2f} s to the written image (start {seconds['start']:.2f} · "
+                  f"load {seconds['load']:.2f} · "
                   f"GL context {seconds['context']:.2f} · compile {seconds['compile']:.2f} · draw "
                   f"{seconds['draw']:.2f} · write {seconds['write']:.2f}; {sampling}"
                   f"{', one draw' if passes == 1 else ''})")

@@ -152,7 +152,7 @@ def test_a_still_is_drawn_once_and_timed_only_on_request(tmp_path):
     report = json.loads(rep.read_text())
     assert report["timed"] is False and report["frames"] == 0 and report["ms_per_frame"] is None
     secs = report["seconds"]
-    parts = ("load", "context", "compile", "draw", "write")
+    parts = ("start", "load", "context", "compile", "draw", "write")
     assert all(secs[k] > 0 for k in parts)
     assert secs["to_image"] >= sum(secs[k] for k in parts)
     assert "s to the written image" in res.output and "--time" in res.output
