@@ -103,13 +103,15 @@ def trace(solid: Solid, origin: np.ndarray, direction: np.ndarray, step: float |
         eps = np.maximum(1e-9, 4.0 * (hi - lo).max() if len(hit) else 1e-9)
         before = o[ok] + np.maximum(t_hit[ok] - eps, 0.0)[:, None] * d[ok]
         after = o[ok] + (t_hit[ok] + eps)[:, None] * d[ok]
-        nrm, fid, mat = _surface(solid, before, after, d[ok])
+        nrm, fid, mat = surface_between(solid, before, after, d[ok])
         normal[ok], feature[ok], material[ok] = nrm, fid, mat
     return Hits(t=t_hit, point=point, normal=normal, feature=feature, material=material)
 
 
-def _surface(solid: Solid, before: np.ndarray, after: np.ndarray, d: np.ndarray):
-    """Normal, feature id and material of the boundary crossed between ``before`` and ``after``."""
+def surface_between(solid: Solid, before: np.ndarray, after: np.ndarray, d: np.ndarray):
+    """Normal (N, 3), feature id (N,) and material (N,) of the facet a ray crosses between the points
+    ``before`` and ``after`` (N, 3) ``(u, v, h)``, going along ``d`` (N, 3): the nearest facet of the
+    elements whose membership flips there, a cap's facet belonging to the cap element."""
     els: Elements = solid.els
     m = len(before)
     normal = np.tile(np.array([0.0, 0.0, 1.0]), (m, 1))
@@ -157,7 +159,7 @@ def _surface(solid: Solid, before: np.ndarray, after: np.ndarray, d: np.ndarray)
                                              axis=1)
                     dist[use] = dc[use]
                     fid[use] = e
-        closer = dist < best[sel]
+        closer = dist <= best[sel]  # coinciding facets (duplicate paths): the later element, as the shader
         s2 = sel[closer]
         best[s2] = dist[closer]
         normal[s2] = n3[closer]

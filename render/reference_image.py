@@ -18,8 +18,11 @@ import numpy as np
 from path_detail.encode.solid import Solid
 
 from .camera import Camera
+from .reference import surface_between
 
 PLANE_SCALE = 2.0  # world units per texture unit (u, v and h) on samples/plane.obj
+MARCH_DX = 2e-4  # longest horizontal march step (uv) of the reference
+CRITICAL_SAMPLES = 24  # samples dt/2, dt/4, ... dt/2**24 either side of a critical height's crossing
 
 
 @dataclass
@@ -56,30 +59,23 @@ def plane_rays(cam: Camera) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return uv, d, mask
 
 
-def _feature_at(solid: Solid, X: np.ndarray, h_before: np.ndarray, h_after: np.ndarray,
-                X_before: np.ndarray) -> np.ndarray:
-    """The element whose facet the ray enters through between ``before`` and ``after`` points."""
-    out = np.full(len(X), -1, dtype=np.int64)
-    found = np.zeros(len(X), dtype=bool)
-    for e in solid.real:
-        a1, s1, c1 = solid.element_regions(e, X, h_after)
-        a0, s0, c0 = solid.element_regions(e, X_before, h_before)
-        exited = s0 & ~s1
-        entered = a1 & ~a0
-        m = (exited | entered) & ~found
-        if m.any():
-            ids = np.full(len(X), e)
-            # through an isolated end's cap: the facet belongs to the cap element
-            for end in solid.ends[e]:
-                if end.cap_id >= 0:
-                    ids = np.where(c1 | c0, end.cap_id, ids)
-            out[m] = ids[m]
-            found |= m
-    return out
+def critical_heights(solid: Solid) -> np.ndarray:
+    """Heights where a ray can cross a sliver of solid thinner than any march step: the base plane,
+    ``h_top`` and every profile vertex's height (the edges of horizontal facets and of the mouth)."""
+    els = solid.els
+    hs = [0.0, solid.h_top] + [float(h) for e in solid.real for h in els.profiles[els.profile[e]][:, 1]]
+    return np.unique(np.round(hs, 12))
 
 
-def reference(solid: Solid, cam: Camera, steps: int = 600, bisect: int = 40) -> Reference:
-    """March every pixel's ray from ``h_top`` down to below ``h_min``; bisect the first solid step."""
+def reference(solid: Solid, cam: Camera, steps: int = 600, bisect: int = 40, max_dx: float = MARCH_DX) -> Reference:
+    """March every pixel's ray from ``h_top`` down to below ``h_min``; bisect the first solid step.
+
+    Each ray takes at least ``steps`` uniform steps, more where its horizontal run is long (grazing
+    views) so that no step is longer than ``max_dx`` in uv. Where a ray crosses one of the
+    :func:`critical_heights` it is also sampled at geometrically shrinking distances either side of the
+    crossing, so a sliver of solid thinner than a step (a ray entering the base a hair outside a groove's
+    mouth, or clipping the corner of a letter's top) is not stepped over.
+    """
     uv, d, mask = plane_rays(cam)
     H, W = mask.shape
     idx = np.nonzero(mask.ravel())[0]
@@ -87,18 +83,37 @@ def reference(solid: Solid, cam: Camera, steps: int = 600, bisect: int = 40) -> 
     dd = d.reshape(-1, 3)[idx]
     h_top, h_min = solid.h_top, solid.h_min
     t_end = (h_top - h_min + 1e-4) / np.maximum(-dd[:, 2], 1e-9)
+    n = np.maximum(steps, np.ceil(t_end * np.hypot(dd[:, 0], dd[:, 1]) / max_dx)).astype(np.int64)
+    dt = t_end / n
+    # per ray, the parameters of the extra samples around the critical heights (N, C * 2 * CRITICAL_SAMPLES)
+    t_crit = (h_top - critical_heights(solid))[None, :] / np.maximum(-dd[:, 2:3], 1e-9)
+    offsets = np.concatenate([-(0.5 ** np.arange(CRITICAL_SAMPLES, 0, -1)), 0.5 ** np.arange(CRITICAL_SAMPLES, 0, -1)])
+    extra = (t_crit[:, :, None] + dt[:, None, None] * offsets[None, None, :]).reshape(len(idx), -1)
+    extra = np.where((extra > 0) & (extra < t_end[:, None]), extra, np.inf)
     found = np.full(len(idx), np.nan)
     prev = np.zeros(len(idx))
-    for k in range(1, steps + 1):
-        todo = np.isnan(found)
-        if not todo.any():
+    for k in range(1, int(n.max()) + 1):
+        todo = np.nonzero(np.isnan(found) & (k <= n))[0]
+        if not len(todo):
             break
-        t = t_end * k / steps
-        X = o + t[:, None] * dd[:, :2]
-        hh = h_top + t * dd[:, 2]
-        inside = solid.contains(X, hh, active=todo)
-        found[todo & inside] = t[todo & inside]
-        prev[todo & ~inside] = t[todo & ~inside]
+        # this step's samples, in order along the ray: the extra ones in ((k-1) dt, k dt), then k dt
+        lo_t, hi_t = dt[todo] * (k - 1), dt[todo] * k
+        ex = extra[todo]
+        ex = np.where((ex > lo_t[:, None]) & (ex < hi_t[:, None]), ex, np.inf)
+        ts = np.sort(np.concatenate([ex, hi_t[:, None]], axis=1), axis=1)
+        ts = ts[:, : max(1, int(np.isfinite(ts).sum(1).max()))]
+        rows, cols = np.nonzero(np.isfinite(ts))
+        tt = ts[rows, cols]
+        r = todo[rows]
+        inside = np.zeros(ts.shape, dtype=bool)
+        inside[rows, cols] = solid.contains(o[r] + tt[:, None] * dd[r, :2], h_top + tt * dd[r, 2])
+        hit = inside.any(1)
+        first = np.argmax(inside, axis=1)
+        found[todo[hit]] = ts[hit, first[hit]]
+        # the last sample outside before the first inside one (or the step's last sample)
+        last_out = np.where(hit, first - 1, np.isfinite(ts).sum(1) - 1)
+        has_out = last_out >= 0
+        prev[todo[has_out]] = ts[has_out, last_out[has_out]]
     found = np.where(np.isnan(found), t_end, found)
     lo, hi = prev.copy(), found.copy()
     for _ in range(bisect):
@@ -108,9 +123,10 @@ def reference(solid: Solid, cam: Camera, steps: int = 600, bisect: int = 40) -> 
         lo = np.where(inside, lo, mid)
     t_hit = hi
     eps = 1e-7
-    Xa = o + (t_hit + eps)[:, None] * dd[:, :2]
-    Xb = o + (t_hit - eps)[:, None] * dd[:, :2]
-    feat = _feature_at(solid, Xa, h_top + (t_hit - eps) * dd[:, 2], h_top + (t_hit + eps) * dd[:, 2], Xb)
+    d3 = dd.copy()
+    before = np.concatenate([o + (t_hit - eps)[:, None] * dd[:, :2], (h_top + (t_hit - eps) * dd[:, 2])[:, None]], 1)
+    after = np.concatenate([o + (t_hit + eps)[:, None] * dd[:, :2], (h_top + (t_hit + eps) * dd[:, 2])[:, None]], 1)
+    _, feat, _ = surface_between(solid, before, after, d3)
     out_h = np.zeros(H * W)
     out_uv = np.zeros((H * W, 2))
     out_f = np.full(H * W, -2, dtype=np.int64)

@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from scipy.ndimage import binary_dilation
 
 from path_detail.encode.encoder import encode_scene
 from path_detail.encode.paths import parse_scene
@@ -23,8 +24,10 @@ from helpers import line_path, scene_doc
 SAMPLES = Path(__file__).resolve().parents[2] / "samples"
 W, D = 0.02, 0.015
 H_TOL = 1e-4  # texture units: hit heights agree this closely...
-H_AGREE = 0.995  # ...on at least this fraction of the pixels
-ID_AGREE = 0.995  # feature ids, as the issue asks (edges of facets may pick a neighbour)
+H_AGREE = 0.995  # ...on at least this fraction of the feature pixels (and of all pixels)
+ID_AGREE = 0.995  # feature ids, likewise
+SIZE = 64  # pixels a side
+MIN_FEATURE_PX = 200  # every case x view shows the feature on at least this many pixels
 
 PROFILES = {
     "v": {"points": [[-W, 0.0], [0.0, -D], [W, 0.0]]},
@@ -54,13 +57,15 @@ CATALOGUE = {
     "isolated_ends": ([line_path((0.4, 0.5), (0.6, 0.5))], (0.5, 0.5)),
     "l_corner": ([line_path((0.3, 0.4), (0.55, 0.4), (0.55, 0.7), caps="none")], (0.52, 0.45)),
     "acute_corner": ([line_path((0.3, 0.4), (0.6, 0.4), (0.4, 0.55), caps="none")], (0.5, 0.45)),
-    "letters": ([line_path((0.4, 0.4), (0.4, 0.6), (0.55, 0.6), profile="letter")], (0.47, 0.52)),
+    "letters": ([line_path((0.4, 0.4), (0.4, 0.6), (0.55, 0.6), profile="letter")], (0.43, 0.57)),
     "groove_through_letter": ([line_path((0.5, 0.35), (0.5, 0.65), profile="letter", caps="none"),
                                line_path((0.35, 0.5), (0.65, 0.5), caps="none")], (0.5, 0.5)),
     "lips": ([line_path((0.3, 0.5), (0.7, 0.5), profile="lips")], (0.55, 0.5)),
     "overhang": ([line_path((0.2, 0.5), (0.8, 0.5), profile="overhang", caps="none")], (0.5, 0.5)),
+    # (the focus is off the corner's bisector: straight down, pixel centres exactly on it would tie the
+    # two elements' coinciding facets, where either id is right)
     "one_sided": ([line_path((0.35, 0.35), (0.65, 0.35), (0.65, 0.65), profile="onesided", caps="none")],
-                  (0.6, 0.4)),
+                  (0.6, 0.41)),
     "crack": ([line_path((0.3, 0.45), (0.5, 0.55), (0.7, 0.48), caps="start",
                          perturbation={"kind": "taper", "start": 1.0, "end": 0.0})], (0.5, 0.5)),
     "sine_curve": ([quad_path((0.3, 0.5), (0.5, 0.7), (0.7, 0.5), caps="none",
@@ -69,6 +74,8 @@ CATALOGUE = {
 
 VIEWS = {"down": (10.0, 90.0, 1.5), "oblique": (25.0, 40.0, 1.5), "low": (200.0, 12.0, 1.5),
          "grazing": (70.0, 1.0, 1.5)}
+# field of view (degrees): the grazing view zooms in, or the feature would cover a few dozen pixels
+FOV = {"down": 35.0, "oblique": 35.0, "low": 35.0, "grazing": 6.0}
 
 
 @pytest.fixture(scope="module")
@@ -82,9 +89,9 @@ def _encode(paths):
     return res, as_detail(res.encoded, "test")
 
 
-def _camera(plane, focus, view, size=40):
+def _camera(plane, focus, view, size=SIZE, fov=35.0):
     centre = np.array([2 * focus[0] - 1, 0.0, 1 - 2 * focus[1]])
-    return orbit_camera(centre, 0.25, view, 35.0, (size, size))
+    return orbit_camera(centre, 0.25, view, fov, (size, size))
 
 
 def _render(ctx, plane, detail, cam, light=(60.0, 50.0), **options):
@@ -95,13 +102,25 @@ def _render(ctx, plane, detail, cam, light=(60.0, 50.0), **options):
     return frame, defines
 
 
-def _compare(frame, ref):
-    covered = ref.hit & (frame.hit[..., 3] > 0)
-    dh = np.abs(frame.hit[..., 0] - ref.h)
-    h_ok = (dh[covered] < H_TOL).mean()
+def _compare(ctx, plane, frame, ref, cam, label):
+    """Agreement of the shader's frame with the reference: over every pixel the bare mesh covers (none
+    may be dropped) and over the feature pixels (the reference's or the shader's feature id >= 0, grown
+    by one pixel), of which there must be at least MIN_FEATURE_PX."""
+    bare, _ = _render(ctx, plane, None, cam, shadows=False)
+    mesh = bare.hit[..., 3] > 0
+    drawn = frame.hit[..., 3] > 0
+    assert (drawn == mesh).all(), f"{label}: {int((mesh & ~drawn).sum())} pixel(s) of the mesh dropped, " \
+                                  f"{int((drawn & ~mesh).sum())} drawn off it"
+    covered = mesh & ref.hit  # (the reference's plane also goes on past the far clipping plane)
+    assert covered.sum() > 0.5 * covered.size
     ids = frame.hit[..., 2].astype(np.int64)
-    id_ok = (ids[covered] == ref.feature[covered]).mean()
-    return covered, h_ok, id_ok, dh
+    feature = binary_dilation((ref.feature >= 0) | (ids >= 0), np.ones((3, 3), dtype=bool)) & covered
+    assert feature.sum() >= MIN_FEATURE_PX, f"{label}: the feature shows on {int(feature.sum())} pixels"
+    dh = np.abs(frame.hit[..., 0] - ref.h)
+    agree = {}
+    for name, m in (("all", covered), ("feature", feature)):
+        agree[name] = ((dh[m] < H_TOL).mean(), (ids[m] == ref.feature[m]).mean())
+    return covered, feature, agree, dh
 
 
 def _assert_edge_only(h_shader, h_ref, bad, label):
@@ -118,21 +137,21 @@ def _assert_edge_only(h_shader, h_ref, bad, label):
 def test_shader_matches_reference(ctx, plane, name, view):
     paths, focus = CATALOGUE[name]
     res, detail = _encode(paths)
-    cam = _camera(plane, focus, VIEWS[view])
+    cam = _camera(plane, focus, VIEWS[view], fov=FOV[view])
     frame, _ = _render(ctx, plane, detail, cam, shadows=False)
     for arr in (frame.color, frame.hit, frame.normal, frame.tnormal):
         assert np.isfinite(arr).all()
     ref = reference(Solid(res.elements), cam)
-    covered, h_ok, id_ok, dh = _compare(frame, ref)
-    assert covered.sum() > 0.5 * covered.size
-    assert (ref.h[covered] < -1e-6).any() or (ref.h[covered] > 1e-6).any(), "the view misses the feature"
-    worst = dh[covered].max()
-    assert h_ok >= H_AGREE, f"{name}/{view}: heights agree on {h_ok:.4f}, worst {worst:.2e}"
+    label = f"{name}/{view}"
+    covered, feature, agree, dh = _compare(ctx, plane, frame, ref, cam, label)
+    for where, (h_ok, id_ok) in agree.items():
+        worst = dh[feature if where == "feature" else covered].max()
+        assert h_ok >= H_AGREE, f"{label}: heights agree on {h_ok:.4f} of the {where} pixels, worst {worst:.2e}"
+        assert id_ok >= ID_AGREE, f"{label}: feature ids agree on {id_ok:.4f} of the {where} pixels"
     # elsewhere (the few pixels left), the shader sits on an edge the reference also has within a pixel:
     # its height is one of the reference's 3x3 neighbourhood (an edge moved by under a pixel, not a wrong
     # surface)
-    _assert_edge_only(frame.hit[..., 0], ref.h, covered & (dh >= H_TOL), f"{name}/{view}")
-    assert id_ok >= ID_AGREE, f"{name}/{view}: feature ids agree on {id_ok:.4f}"
+    _assert_edge_only(frame.hit[..., 0], ref.h, covered & (dh >= H_TOL), label)
 
 
 def test_isolated_groove_straight_down_is_the_profile(ctx, plane):
@@ -152,7 +171,7 @@ def test_isolated_groove_straight_down_is_the_profile(ctx, plane):
 def test_specialized_and_generic_give_the_same_pixels(ctx, plane, name):
     paths, focus = CATALOGUE[name]
     _, detail = _encode(paths)
-    cam = _camera(plane, focus, VIEWS["oblique"])
+    cam = _camera(plane, focus, VIEWS["oblique"], size=40)
     a, da = _render(ctx, plane, detail, cam)
     b, db = _render(ctx, plane, detail, cam, generic=True)
     assert da != db

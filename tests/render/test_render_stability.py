@@ -7,7 +7,7 @@ import dataclasses
 
 import numpy as np
 import pytest
-from test_render_detail import PROFILES, SAMPLES, _camera, quad_path
+from test_render_detail import H_AGREE, ID_AGREE, PROFILES, SAMPLES, _assert_edge_only, _camera, _compare, quad_path
 
 from path_detail.encode.encoder import encode_scene
 from path_detail.encode.paths import parse_scene
@@ -47,13 +47,17 @@ def _frame(ctx, plane, detail, cam, **kw):
     return f
 
 
-def _agree(ctx, plane, res, detail, cam, min_h=0.995, shadows=False):
+def _agree(ctx, plane, res, detail, cam, label, shadows=False):
+    """Heights and ids against the reference over all pixels and over the feature's (as
+    test_render_detail holds the catalogue), no mesh pixel dropped, edges only elsewhere."""
     f = _frame(ctx, plane, detail, cam, shadows=shadows)
     ref = reference(Solid(res.elements), cam)
-    cov = ref.hit & (f.hit[..., 3] > 0)
-    dh = np.abs(f.hit[..., 0] - ref.h)[cov]
-    assert cov.sum() > 0
-    assert (dh < 1e-4).mean() >= min_h, f"heights agree on {(dh < 1e-4).mean():.4f}, worst {dh.max():.2e}"
+    covered, feature, agree, dh = _compare(ctx, plane, f, ref, cam, label)
+    for where, (h_ok, id_ok) in agree.items():
+        m = feature if where == "feature" else covered
+        assert h_ok >= H_AGREE, f"{label}: heights agree on {h_ok:.4f} of the {where} pixels, worst {dh[m].max():.2e}"
+        assert id_ok >= ID_AGREE, f"{label}: feature ids agree on {id_ok:.4f} of the {where} pixels"
+    _assert_edge_only(f.hit[..., 0], ref.h, covered & (dh >= 1e-4), label)
     return f, ref
 
 
@@ -77,15 +81,23 @@ CASES = {
 }
 
 
+# field of view (degrees) for the cases whose feature is narrow
+FOV = {"thin_profile": 8.0, "long_lists": 20.0, "deep_profile": 20.0}
+# where to look, for the cases whose feature is not at the centre: the folded quadratic keeps only the
+# part past its end's normal line (u in [0.6, 0.64]), as docs/geometry.md's end clip says
+FOCUS = {"folded_quadratic": (0.62, 0.5)}
+
+
 @pytest.mark.parametrize("view", [(0.0, 35.0, 1.5), (90.0, 20.0, 1.5), (0.0, 90.0, 1.5)])
 @pytest.mark.parametrize("name", list(CASES))
 def test_robust_against_reference(ctx, plane, name, view):
     paths, grid = CASES[name]
     res, detail = _detail(paths, grid)
     # odd size: the centre column's rays run exactly along v (azimuth 0) / u (azimuth 90); straight
-    # down the centre pixel's ray is vertical
-    cam = _camera(plane, (0.5, 0.5), view, size=41)
-    _agree(ctx, plane, res, detail, cam)
+    # down the centre pixel's ray is vertical. Thin features are looked at more closely (a narrower
+    # field of view), so that every case shows on a few hundred pixels
+    cam = _camera(plane, FOCUS.get(name, (0.5, 0.5)), view, size=63, fov=FOV.get(name, 35.0))
+    _agree(ctx, plane, res, detail, cam, f"{name}/{view}")
 
 
 def test_long_list_is_listed(ctx, plane):
