@@ -33,6 +33,20 @@ bool cell_needs_refine(vec4 cell) {
     return false;
 }
 
+#if HAS_PERTURBATION
+// whether a cell lists a perturbed element
+bool cell_has_perturbation(vec4 cell) {
+    int k = int(cell.r);
+    int count = min(int(cell.g), CONFIG_MAX_LIST);
+    for (int i = 0; i < count; ++i) {
+        int flags = int(data_texel(k).r);
+        if ((flags >> 12) != 0) return true;
+        k += (flags & 1) != 0 ? 3 : 2;
+    }
+    return false;
+}
+#endif
+
 struct Trace {
     bool found;    // false: the ray left the surface (curved meshes) before reaching anything
     float t;
@@ -78,6 +92,60 @@ float eval_cell(vec4 cell, Ray r, float ta, float tb, vec2 xref, out vec4 info, 
     }
     return first_entry(ta, info);
 }
+
+#if HAS_PERTURBATION
+// a perturbed element's hit: samples of the ray before it checked for solid, uniform then closing in
+// geometrically, and bisection steps
+const int PERTURBED_SAMPLES = 8;
+const int PERTURBED_APPROACH = 10;
+const int PERTURBED_BISECT = 16;
+
+// Whether the point of ray r at t is solid, with every frame taken at that point: exact where the
+// local straight model of a perturbed element (right only where its frames are taken) is not.
+bool solid_at(vec4 cell, Ray r, float t) {
+    vec4 info;
+    bool unused;
+    eval_cell(cell, r, t, t + 1e-4, r.o + t * r.d, info, unused);
+    return in_solid(t);
+}
+
+// The first solid point between lo (not solid) and hi (solid), by bisection; its facet is the one the
+// local model (frames there) enters through nearest to it, looking back from it by up to 1e-4.
+float perturbed_bisect(vec4 cell, Ray r, float lo, float hi, float pa, float pb, out vec4 info) {
+    for (int it = 0; it < PERTURBED_BISECT; ++it) {
+        float mid = 0.5 * (lo + hi);
+        if (solid_at(cell, r, mid)) hi = mid; else lo = mid;
+    }
+    bool unused;
+    eval_cell(cell, r, max(pa, hi - 1e-4), pb, r.o + hi * r.d, info, unused);
+    return hi;
+}
+
+// A perturbed element's profile changes along the ray, so the local model's first entry, even with
+// its frames settled at the hit, can lie past solid the ray met earlier, or on no solid at all (the
+// model can also miss the piece's solid altogether). Where the point just past the model's hit is
+// solid, look for solid between the piece's start pa and the hit, closing in on the hit; otherwise over
+// the whole piece; bisect to the first solid point found.
+float perturbed_entry(vec4 cell, Ray r, float pa, float pb, float t_hit, inout vec4 info) {
+    bool hit = t_hit < BIG && solid_at(cell, r, t_hit + 4.0 * T_EPS);
+    float end = hit ? t_hit : pb;
+    float lo = pa;
+    int uniform_samples = hit ? PERTURBED_SAMPLES - 1 : PERTURBED_SAMPLES;
+    for (int k = 1; k <= uniform_samples; ++k) {
+        float t = mix(pa, end, float(k) / float(PERTURBED_SAMPLES));
+        if (solid_at(cell, r, t)) return perturbed_bisect(cell, r, lo, t, pa, pb, info);
+        lo = t;
+    }
+    if (!hit) return BIG;
+    float gap = t_hit - lo;
+    for (int j = 1; j <= PERTURBED_APPROACH; ++j) {
+        float t = t_hit - gap * exp2(-float(j));
+        if (solid_at(cell, r, t)) return perturbed_bisect(cell, r, lo, t, pa, pb, info);
+        lo = t;
+    }
+    return t_hit;
+}
+#endif
 
 // Height of the ray above the (curved) base surface at parameter t.
 float ray_height(float h0, vec3 dir, float kappa_dir, float t) {
@@ -204,6 +272,9 @@ float cell_first_hit(vec4 c, Ray r, float t_in, float t_out, vec3 dir, inout vec
         pieces = clamp(int(ceil(len * float(per_cell))), 1, 2 * per_cell);
     }
 #endif
+#if HAS_PERTURBATION
+    bool perturbed = pieces > 0 && cell_has_perturbation(c);
+#endif
     for (int pc = 0; pc < pieces && t_hit >= BIG; ++pc) {
         float pa = mix(ba, bb, float(pc) / float(pieces));
         float pb = pc + 1 == pieces ? bb : mix(ba, bb, float(pc + 1) / float(pieces));
@@ -235,10 +306,40 @@ float cell_first_hit(vec4 c, Ray r, float t_in, float t_out, vec3 dir, inout vec
             if (settled) break;
         }
 #endif
+#if HAS_PERTURBATION
+        if (perturbed) t_hit = perturbed_entry(c, r, pa, pb, t_hit, info);
+#endif
     }
     if (t_hit < BIG && info.w < 0.0 && r.hA + r.hB * t_hit < -1e-6 && last_sub.w >= 0.0) info = last_sub;
     return t_hit;
 }
+
+#if CONFIG_PROFILE_STAGE > 0 && CONFIG_PROFILE_STAGE < 4
+// bench --profile's early stages: the walk stops at the first cell whose contents the ray reaches
+// (where the full trace starts evaluating), having decoded (stage 2) and framed (stage 3) its elements;
+// what they computed goes into the height by a negligible amount, so no compiler drops it.
+Trace profile_stop(Trace tr, CellRay cr, vec4 c, vec2 uv0, vec3 dir) {
+    float acc = 0.0;
+#if CONFIG_PROFILE_STAGE >= 2
+    int count = min(int(c.g), CONFIG_MAX_LIST);
+    int k = int(c.r);
+    vec2 xref = uv0 + cr.t_in * dir.xy;
+    for (int i = 0; i < count; ++i) {
+        Element e = load_element(k);
+        acc += e.p0.x + e.p2.y + float(e.profile);
+#if CONFIG_PROFILE_STAGE >= 3
+        Frame f = element_frame(e, xref);
+        acc += f.c.x + f.T.y + f.s;
+#endif
+        k += record_length(k);
+    }
+#endif
+    tr.found = true;
+    tr.t = cr.t_in;
+    tr.pos = vec3(uv0 + cr.t_in * dir.xy, cr.h_in + 1e-30 * acc);
+    return tr;
+}
+#endif
 
 // Algorithm 1: walk every grid cell the projected ray crosses, none skipped; a cell is evaluated only
 // where the ray gets below its maximum height; hits outside the current cell are ignored.
@@ -260,6 +361,9 @@ Trace trace_detail(vec2 uv0, float h0, vec3 dir, float kappa_dir) {
             return tr;
         }
         vec4 c = cr.inside ? grid_cell(w.cell) : vec4(0.0);
+#if CONFIG_PROFILE_STAGE > 0 && CONFIG_PROFILE_STAGE < 4
+        if (walk_reaches(cr, c)) return profile_stop(tr, cr, c, uv0, dir);
+#endif
         if (walk_reaches(cr, c)) {
             vec4 info;
             float t_hit = cell_first_hit(c, cr.r, cr.t_in, cr.t_out, dir, last_sub, info);
@@ -377,7 +481,11 @@ DetailHit shade_point(SurfaceFrame sf, vec3 pos, vec4 info, float lit) {
     if (dot(nt, sf.dir) > 0.0) nt = -nt;
     vec3 nw = world_normal(sf, nt);
     Material m = info_material(info, hit.feature);
+#if CONFIG_PROFILE_STAGE > 0
+    hit.color = vec3(0.5 * lit) + 1e-30 * m.diffuse;  // bench --profile: stages before shading
+#else
     hit.color = blinn_phong(m, nw, sf.l, sf.view, lit);
+#endif
     hit.height = pos.z;
     hit.world = world_point(sf, pos);
     hit.world_normal = nw;
