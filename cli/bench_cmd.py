@@ -5,9 +5,11 @@ Examples::
     path-detail bench --quick -o bench-quick/                  # one scene, small, under 2 minutes
     path-detail bench samples/bricks.paths.json samples/crossing.paths.json --size 256 -o bench/results/
     path-detail bench samples/sphere.obj --report r.json       # a model with its sidecar paths
+    path-detail bench --profile -o bench/results/              # where a frame's time goes, stage by stage
 
 Writes ``DIR/bench.md``, ``DIR/bench.json`` and the plots (``accuracy-*.png``, ``memory.png``,
-``grid-sweep.png``) and one labelled comparison image per scene. See ``render/bench_suite.py``.
+``grid-sweep.png``) and one labelled comparison image per scene (see ``render/bench_suite.py``); with
+``--profile``, ``DIR/profile.md`` and ``DIR/profile.json`` instead (see ``render/profile.py``).
 """
 
 from __future__ import annotations
@@ -62,10 +64,17 @@ def bench(
     cpu_reference: Annotated[int | None, typer.Option("--cpu-reference", min=0, max=1024,
                                                       help="Image side for timing the exact CPU method against "
                                                       "the shader (0: skip; default 128, --quick 64).")] = None,
+    profile: Annotated[bool, typer.Option("--profile", help="Time each stage of the shader (walk, decoding, "
+                                          "frames, hit, shadows, shading, AOVs) per scene and view instead; "
+                                          "writes profile.md and profile.json.")] = False,
     report: Annotated[Path | None, typer.Option("--report", help="Also write the results JSON here.")] = None,
 ) -> None:
     """Benchmark the path shader against relief mapping (and geometry): time, error, memory."""
     from path_detail.render import bench_suite as bs
+
+    if profile:
+        _profile(scenes, quick, tiny, output, size, frames, report)
+        return
 
     cfg = bs.BenchConfig.tiny() if tiny else bs.BenchConfig.quick() if quick else bs.BenchConfig()
     if size is not None:
@@ -128,6 +137,43 @@ def bench(
         console.print(f"[yellow]skipped:[/] {skip}", soft_wrap=True)
     out.print(f"{len(results['scenes'])} scene(s), {len(results['accuracy'])} measurements in "
               f"{time.perf_counter() - t0:.0f} s on {results['gl_renderer']}")
+    write_report(report, results)
+
+
+def _profile(scenes, quick: bool, tiny: bool, output: Path, size: int | None, frames: int | None,
+             report: Path | None) -> None:
+    from path_detail.render import profile as pr
+
+    cfg = pr.ProfileConfig.tiny() if tiny else pr.ProfileConfig.quick() if quick else pr.ProfileConfig()
+    if size is not None:
+        cfg.size = size
+    if frames is not None:
+        cfg.frames = frames
+    paths = list(scenes or [])
+    t0 = time.perf_counter()
+    tmp = Path(tempfile.mkdtemp(prefix=".bench-", dir=output.parent if output.parent.exists() else None))
+    try:
+        with progress() as bar:
+            task = bar.add_task("profile", total=None)
+
+            def step(text: str, total: int) -> None:
+                bar.update(task, description=text, total=total, advance=1)
+
+            results = pr.run_profile(paths, cfg, tmp, progress=step)
+        output.mkdir(parents=True, exist_ok=True)
+        for f in tmp.iterdir():
+            shutil.move(str(f), output / f.name)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    table = Table(title=f"profile → {output}/profile.md (ms/frame)", show_header=True, header_style="bold")
+    keys = list(results["rows"][0]["ms"]) if results["rows"] else []
+    for col in ("scene", "view", *keys):
+        table.add_column(col)
+    for row in results["rows"]:
+        table.add_row(row["scene"], row["view"], *(f"{row['ms'][k]:.1f}" for k in keys))
+    out.print(table)
+    out.print(f"{len(results['rows'])} scene × view rows in {time.perf_counter() - t0:.0f} s on "
+              f"{results['gl_renderer']}")
     write_report(report, results)
 
 

@@ -104,7 +104,7 @@ class Detail:
 
 def variant_defines(
     detail: Detail | None, *, shadows: bool = True, curved: bool = False, aa: bool = False,
-    generic: bool = False, aa_samples: int = 4,
+    generic: bool = False, aa_samples: int = 4, aovs: bool = True, profile_stage: int = 0,
 ) -> dict[str, int]:
     """The ``#define``s of the shader variant: only what the scene and the options call for, or with
     ``generic`` every data flag on (sizes at least the generic defaults)."""
@@ -130,7 +130,10 @@ def variant_defines(
         # a ray crosses at most N + M cells (plus corners); the walk's safety bound follows the grid
         m, n = detail.grid.shape[:2]
         defines["CONFIG_MAX_STEPS"] = 2 * (n + m) + 8
-    defines.update(VARIANT_AA=int(aa), VARIANT_SHADOWS=int(shadows), VARIANT_CURVED=int(curved))
+    defines.update(VARIANT_AA=int(aa), VARIANT_SHADOWS=int(shadows), VARIANT_CURVED=int(curved),
+                   VARIANT_AOV=int(aovs))
+    if profile_stage:
+        defines["CONFIG_PROFILE_STAGE"] = int(profile_stage)
     if aa and detail is not None:
         defines["CONFIG_AA_SAMPLES"] = int(aa_samples)
     return defines

@@ -40,13 +40,19 @@ def mesh_vertex_array(ctx: moderngl.Context, program: moderngl.Program, mesh: Me
 
 
 def read_frame(fbo: moderngl.Framebuffer, size: tuple[int, int], background) -> Frame:
-    """Read the four float attachments (colour, hit, normal, texture normal) back, top row first; pixels no
-    surface covered get ``background`` and feature id −2."""
+    """Read the float attachments (colour, hit, normal, texture normal) back, top row first; pixels no
+    surface covered get ``background`` and feature id −2. A framebuffer with the colour alone (no AOVs
+    drawn) gives NaN AOVs but for the coverage, ``hit[..., 3]``."""
     w, h = size
     arrays = []
-    for k in range(4):
+    for k in range(len(fbo.color_attachments)):
         raw = fbo.read(attachment=k, components=4, dtype="f4")
         arrays.append(np.frombuffer(raw, dtype=np.float32).reshape(h, w, 4)[::-1].copy())
+    if len(arrays) == 1:
+        blank = np.full((h, w, 4), np.nan, dtype=np.float32)
+        hit = blank.copy()
+        hit[..., 3] = arrays[0][..., 3]
+        arrays += [hit, blank.copy(), blank]
     color, hit, normal, tnormal = arrays
     empty = hit[..., 3] <= 0.0
     color[empty, :3] = background
@@ -65,6 +71,8 @@ class RenderOptions:
     generic: bool = False
     aa: bool = False
     aa_samples: int = 4  # --aa's supersamples where CSG is needed (halfway to the pixel's corners for 4)
+    aovs: bool = True  # draw the hit, normal and texture-normal buffers (False: the colour alone, faster)
+    profile_stage: int = 0  # bench --profile: stop after a stage (config.glsl CONFIG_PROFILE_STAGE)
     background: tuple[float, float, float] = (0.02, 0.02, 0.025)
     light_color: tuple[float, float, float] = (1.0, 1.0, 1.0)
     ambient: tuple[float, float, float] = (0.08, 0.08, 0.08)
@@ -114,11 +122,12 @@ class Renderer:
             curved = bool(np.abs(mesh.curvature).max() > 1e-6) if len(mesh.curvature) else False
         self.defines = variant_defines(detail, shadows=self.options.shadows, curved=curved,
                                        aa=self.options.aa, generic=self.options.generic,
-                                       aa_samples=self.options.aa_samples)
+                                       aa_samples=self.options.aa_samples, aovs=self.options.aovs,
+                                       profile_stage=self.options.profile_stage)
         self.program = build_program(self.ctx, "surface.glsl", "surface.glsl", self.defines)
         self.vao, self._vbo, self._ibo = mesh_vertex_array(self.ctx, self.program, mesh)
         w, h = size
-        self._targets = [self.ctx.texture((w, h), 4, dtype="f4") for _ in range(4)]
+        self._targets = [self.ctx.texture((w, h), 4, dtype="f4") for _ in range(4 if self.options.aovs else 1)]
         self._depth = self.ctx.depth_renderbuffer((w, h))
         self.fbo = self.ctx.framebuffer(color_attachments=self._targets, depth_attachment=self._depth)
         self._textures: list[moderngl.Texture] = []

@@ -29,6 +29,13 @@
 #ifndef VARIANT_CURVED
 #define VARIANT_CURVED 0      // track the mesh curvature along the ray ([20])
 #endif
+#ifndef VARIANT_AOV
+#define VARIANT_AOV 1         // write the hit, normal and texture-normal buffers (0: the colour alone)
+#endif
+#ifndef CONFIG_PROFILE_STAGE
+#define CONFIG_PROFILE_STAGE 0 // bench --profile: stop after stage 1 walk, 2 cell decoding, 3 element
+                               // frames, 4 the hit (intervals, CSG), 5 shadows; colour unshaded (0: all)
+#endif
 #ifndef CONFIG_MAX_HITS
 #define CONFIG_MAX_HITS 16    // most ray/profile intersections of one element (profile points + 1)
 #endif

@@ -47,9 +47,11 @@ in vec2 v_uv_scale;
 in vec2 v_curvature;
 
 layout(location = 0) out vec4 o_color;     // linear RGB, alpha 1
+#if VARIANT_AOV
 layout(location = 1) out vec4 o_hit;       // (hit height h [texture units], eye distance [world], feature id, 1)
 layout(location = 2) out vec4 o_normal;    // world-space shading normal, 0
 layout(location = 3) out vec4 o_tnormal;   // texture-space (u, v, h) facet normal, 0
+#endif
 
 Material base_material() {
     return Material(u_base_diffuse, u_base_specular, u_base_shininess);
@@ -75,15 +77,19 @@ void main() {
     DetailHit hit = detail_shade(v_uv, v_position, t, b, n, view, l, v_uv_scale, curvature, duv);
     if (hit.discard_fragment) discard;
     o_color = vec4(hit.color, 1.0);
+#if VARIANT_AOV
     o_hit = vec4(hit.height, distance(u_eye, hit.world), float(hit.feature), 1.0);
     o_normal = vec4(hit.world_normal, 0.0);
     o_tnormal = vec4(hit.texture_normal, 0.0);
+#endif
 #else
     float lit = dot(n, l) > 0.0 ? 1.0 : 0.0;
     o_color = vec4(blinn_phong(base_material(), n, l, view, lit), 1.0);
+#if VARIANT_AOV
     o_hit = vec4(0.0, distance(u_eye, v_position), -1.0, 1.0);
     o_normal = vec4(n, 0.0);
     o_tnormal = vec4(0.0, 0.0, 1.0, 0.0);
+#endif
 #endif
 }
 

@@ -1,0 +1,133 @@
+"""``path-detail bench --profile``: where a frame's time goes, stage by stage (issue: "a profile that says
+where the time goes").
+
+Each stage is a shader variant compiled to stop after it (``CONFIG_PROFILE_STAGE`` in
+``render/shaders/config.glsl``), so the difference between two rows is what the later stage costs:
+
+1. ``walk``: the grid walk (DDA, grid texel reads) up to the first cell whose contents the ray reaches;
+2. ``+ decode``: that cell's element records read;
+3. ``+ frames``: their frames (closest point, tangent, arc length: the curved elements' cost);
+4. ``+ hit``: the whole primary trace (profile intervals, CSG with priorities, refinement, later cells);
+5. ``+ shadows``: the light ray of §5.6; colour still unshaded;
+6. ``+ shading``: Blinn-Phong of the hit's material (colour attachment only);
+7. ``+ AOVs``: the hit, normal and texture-normal buffers written too: the full renderer.
+
+Beside them, in the same run: ``--aa`` with and without shadows, and relief mapping at 1024² with and
+without 4× FSAA (the baselines of the speed targets). Every figure is the median ms/frame of
+``frames`` draws after ``warmup`` (``ctx.finish()`` around each); compare rows of one run only.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from .bench_suite import DEFAULT_SCENES, LIGHT, SAMPLES, load_bench_scene
+from .camera import orbit_camera
+from .compare import MethodSet
+from .context import get_context, gl_renderer
+from .detail import as_detail
+from .renderer import Renderer, RenderOptions
+
+#: (label, RenderOptions fields) of the cumulative stages
+STAGES: tuple[tuple[str, dict], ...] = (
+    ("walk", {"profile_stage": 1, "shadows": False, "aovs": False}),
+    ("+ decode", {"profile_stage": 2, "shadows": False, "aovs": False}),
+    ("+ frames", {"profile_stage": 3, "shadows": False, "aovs": False}),
+    ("+ hit", {"profile_stage": 4, "shadows": False, "aovs": False}),
+    ("+ shadows", {"profile_stage": 5, "shadows": True, "aovs": False}),
+    ("+ shading", {"shadows": True, "aovs": False}),
+    ("+ AOVs", {"shadows": True, "aovs": True}),
+)
+#: the other methods timed in the same run
+EXTRA: tuple[tuple[str, dict], ...] = (
+    ("--aa", {"aa": True, "shadows": True}),
+    ("--aa, no shadows", {"aa": True, "shadows": False}),
+)
+RELIEF_RESOLUTION = 1024
+PROFILE_SCENES = (*DEFAULT_SCENES, "sphere.obj")
+
+
+@dataclass
+class ProfileConfig:
+    size: int = 256
+    views: dict[str, tuple[float, float, float]] = field(default_factory=lambda: {
+        "close": (20.0, 55.0, 0.55), "middle": (30.0, 40.0, 1.5), "far": (30.0, 35.0, 5.0),
+        "grazing": (30.0, 8.0, 1.5)})
+    frames: int = 3
+    warmup: int = 1
+    relief: bool = True
+
+    @classmethod
+    def quick(cls) -> ProfileConfig:
+        return cls(size=128, views={"close": (20.0, 55.0, 0.55), "middle": (30.0, 40.0, 1.5)}, frames=3, warmup=1)
+
+    @classmethod
+    def tiny(cls) -> ProfileConfig:
+        """For tests: seconds."""
+        return cls(size=24, views={"middle": (30.0, 40.0, 1.5)}, frames=1, warmup=0, relief=False)
+
+
+def run_profile(scenes: list[str | Path], cfg: ProfileConfig, out_dir: str | Path,
+                progress: Callable[[str, int], None] | None = None) -> dict:
+    """Time every stage of every scene × view; write ``profile.json`` and ``profile.md`` into ``out_dir``."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    ctx = get_context()
+    paths = [Path(s) for s in scenes] or [SAMPLES / s for s in PROFILE_SCENES]
+    loaded = [load_bench_scene(p) for p in paths]
+    size = (cfg.size, cfg.size)
+    results: dict = {"gl_renderer": gl_renderer(ctx), "size": cfg.size, "frames": cfg.frames,
+                     "warmup": cfg.warmup, "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
+                     "stages": [s[0] for s in STAGES], "rows": []}
+    total = len(loaded) * len(cfg.views)
+    for sc in loaded:
+        detail = as_detail(sc.encoded.encoded, sc.name)
+        renderers = {label: Renderer(sc.mesh, size, detail, RenderOptions(**opts), ctx=ctx)
+                     for label, opts in (*STAGES, *EXTRA)}
+        methods = MethodSet(sc.mesh, sc.scene, detail, size) if cfg.relief else None
+        for view_name, view in cfg.views.items():
+            if progress is not None:
+                progress(f"{sc.name}: {view_name}", total)
+            cam = orbit_camera(sc.mesh.centre, sc.mesh.radius, view, 35.0, size)
+            ms = {label: r.time(cam, LIGHT, frames=cfg.frames, warmup=cfg.warmup).ms_per_frame
+                  for label, r in renderers.items()}
+            covered = float((renderers["+ AOVs"].render(cam, LIGHT).hit[..., 3] > 0).mean())
+            if methods is not None:
+                for fsaa in (False, True):
+                    rr = methods.relief_renderer(RELIEF_RESOLUTION, fsaa)
+                    label = f"relief {RELIEF_RESOLUTION}²" + (" 4x FSAA" if fsaa else "")
+                    ms[label] = rr.time(cam, LIGHT, frames=cfg.frames, warmup=cfg.warmup).ms_per_frame
+            results["rows"].append({"scene": sc.name, "view": view_name, "covered": covered,
+                                    "ms": {k: round(v, 3) for k, v in ms.items()},
+                                    "defines": renderers["+ AOVs"].defines})
+        for r in renderers.values():
+            r.release()
+    (out / "profile.json").write_text(json.dumps(results, indent=1))
+    (out / "profile.md").write_text(profile_markdown(results))
+    return results
+
+
+def profile_markdown(results: dict) -> str:
+    """The profile as a markdown table: ms/frame per stage (and its increment), then the other methods."""
+    stages = results["stages"]
+    extra = [k for k in results["rows"][0]["ms"] if k not in stages] if results["rows"] else []
+    lines = [f"# Where the time goes ({results['size']}², median of {results['frames']} frames after "
+             f"{results['warmup']} warm-up)", "",
+             f"GL renderer: `{results['gl_renderer']}` — {results['date']}. Each stage is a shader variant "
+             "that stops after it (`python -m path_detail.cli.main bench --profile`); ms/frame, with the "
+             "stage's own share in parentheses. Compare within this run only.", "",
+             "| scene | view | " + " | ".join(stages) + " | " + " | ".join(extra) + " |",
+             "|---|---|" + "---:|" * (len(stages) + len(extra))]
+    for row in results["rows"]:
+        ms = row["ms"]
+        cells, prev = [], 0.0
+        for s in stages:
+            cells.append(f"{ms[s]:.1f} ({ms[s] - prev:+.1f})")
+            prev = ms[s]
+        cells += [f"{ms[k]:.1f}" for k in extra]
+        lines.append(f"| {row['scene']} | {row['view']} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"

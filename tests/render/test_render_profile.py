@@ -1,0 +1,77 @@
+"""``bench --profile``'s stage variants and the colour-only renderer: each compiles and draws, the
+colour-only variant gives the full renderer's colours, and the CLI writes the profile."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from path_detail.cli.main import app
+from path_detail.encode.encoder import encode_scene
+from path_detail.encode.paths import load_scene
+from path_detail.render.camera import orbit_camera
+from path_detail.render.detail import as_detail
+from path_detail.render.mesh import load_mesh
+from path_detail.render.profile import STAGES
+from path_detail.render.renderer import Renderer, RenderOptions
+
+from helpers import SAMPLES
+
+
+@pytest.fixture(scope="module")
+def bricks():
+    scene = load_scene(SAMPLES / "bricks.paths.json").scene
+    return load_mesh(SAMPLES / "plane.obj"), as_detail(encode_scene(scene).encoded, "bricks")
+
+
+def _frame(ctx, mesh, detail, cam, **options):
+    r = Renderer(mesh, (cam.width, cam.height), detail, RenderOptions(**options), ctx=ctx)
+    f = r.render(cam, (60.0, 50.0))
+    defines = r.defines
+    r.release()
+    return f, defines
+
+
+@pytest.mark.parametrize("aa", [False, True])
+def test_colour_only_gives_the_same_colours(ctx, bricks, aa):
+    mesh, detail = bricks
+    cam = orbit_camera(mesh.centre, mesh.radius, (20.0, 55.0, 0.55), 35.0, (40, 40))
+    full, d_full = _frame(ctx, mesh, detail, cam, aa=aa)
+    colour, d_colour = _frame(ctx, mesh, detail, cam, aa=aa, aovs=False)
+    assert d_full["VARIANT_AOV"] == 1 and d_colour["VARIANT_AOV"] == 0
+    np.testing.assert_array_equal(colour.color, full.color)
+    np.testing.assert_array_equal(colour.hit[..., 3], full.hit[..., 3])  # coverage still known
+    assert np.isnan(colour.normal).all() and np.isnan(colour.hit[..., 0]).all()
+
+
+def test_every_stage_compiles_and_draws(ctx, bricks):
+    mesh, detail = bricks
+    cam = orbit_camera(mesh.centre, mesh.radius, (30.0, 40.0, 1.5), 35.0, (24, 24))
+    full, _ = _frame(ctx, mesh, detail, cam)
+    for label, opts in STAGES:
+        f, defines = _frame(ctx, mesh, detail, cam, **opts)
+        assert defines.get("CONFIG_PROFILE_STAGE", 0) == opts.get("profile_stage", 0), label
+        # every stage draws the pixels the mesh covers, none more
+        np.testing.assert_array_equal(f.hit[..., 3] > 0, full.hit[..., 3] > 0, err_msg=label)
+        assert np.isfinite(f.color).all(), label
+
+
+def test_bench_profile_writes_the_table(tmp_path, monkeypatch):
+    monkeypatch.setenv("PATH_DETAIL_CACHE", str(tmp_path / "cache"))
+    out = tmp_path / "prof"
+    rep = tmp_path / "r.json"
+    res = CliRunner().invoke(app, ["bench", "--profile", "--tiny", str(SAMPLES / "bricks.paths.json"),
+                                   "-o", str(out), "--report", str(rep)])
+    assert res.exit_code == 0, res.output
+    data = json.loads((out / "profile.json").read_text())
+    assert data == json.loads(rep.read_text())
+    assert data["gl_renderer"] and data["stages"] == [s[0] for s in STAGES]
+    (row,) = data["rows"]
+    assert row["scene"] == "bricks" and row["view"] == "middle"
+    assert set(data["stages"]) | {"--aa", "--aa, no shadows"} == set(row["ms"])
+    assert all(v > 0 for v in row["ms"].values())
+    md = (out / "profile.md").read_text()
+    assert data["gl_renderer"] in md and "| bricks | middle |" in md
