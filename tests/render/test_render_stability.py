@@ -84,8 +84,10 @@ CASES = {
 # field of view (degrees) for the cases whose feature is narrow
 FOV = {"thin_profile": 8.0, "long_lists": 20.0, "deep_profile": 20.0}
 # where to look, for the cases whose feature is not at the centre: the folded quadratic keeps only the
-# part past its end's normal line (u in [0.6, 0.64]), as docs/geometry.md's end clip says
-FOCUS = {"folded_quadratic": (0.62, 0.5)}
+# part past its end's normal line (u in [0.6, 0.64]), as docs/geometry.md's end clip says; the crossing's
+# centre off the pixel grid's diagonals (straight down, pixel centres on them would tie the two grooves'
+# coinciding walls, where either id is right)
+FOCUS = {"folded_quadratic": (0.62, 0.5), "grid_512": (0.503, 0.5)}
 
 
 @pytest.mark.parametrize("view", [(0.0, 35.0, 1.5), (90.0, 20.0, 1.5), (0.0, 90.0, 1.5)])
