@@ -26,6 +26,8 @@ import numpy as np
 from rich.progress import Progress
 from scipy.ndimage import binary_erosion
 
+from path_detail.encode.tolerances import BENCH_VIEWS, DEFAULT_FOV, DEFAULT_LIGHT, REFERENCE_SAMPLES
+
 ROOT = Path(__file__).resolve().parents[1]
 SAMPLES = ROOT / "samples"
 
@@ -38,9 +40,8 @@ SCENES = [
     ("rings", "cylinder.obj", None),
     ("scratches", "sphere.obj", None),
 ]
-VIEWS = {"close": (20.0, 55.0, 0.55), "middle": (30.0, 40.0, 1.5), "far": (30.0, 35.0, 5.0),
-         "grazing": (30.0, 8.0, 1.5)}
-LIGHT = (60.0, 50.0)
+VIEWS = dict(BENCH_VIEWS)
+LIGHT = DEFAULT_LIGHT
 FIGURE_VIEW = (15.0, 60.0, 1.6)  # the bricks from afar: joints one or two pixels wide at 256²
 #: (label, --aa, samples per pixel)
 METHODS = [("point", False, 1), ("--aa", True, 1), ("ss1", False, 1), ("ss2", False, 2), ("ss4", False, 4),
@@ -51,7 +52,7 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--size", type=int, default=128)
     ap.add_argument("--frames", type=int, default=2)
-    ap.add_argument("--reference-samples", type=int, default=64)
+    ap.add_argument("--reference-samples", type=int, default=REFERENCE_SAMPLES)
     ap.add_argument("-o", "--output", type=Path, default=ROOT / "bench" / "results")
     ap.add_argument("--figure", type=Path, default=ROOT / "docs" / "images" / "aa-far.png")
     ap.add_argument("--figure-size", type=int, default=256)
@@ -78,7 +79,7 @@ def main() -> int:
             renderers = {aa: Renderer(mesh, size, detail, RenderOptions(aa=aa), ctx=ctx) for aa in (False, True)}
             for view_name, view in VIEWS.items():
                 progress.update(task, description=f"{name} {view_name}")
-                cam = orbit_camera(mesh.centre, mesh.radius, view, 35.0, size)
+                cam = orbit_camera(mesh.centre, mesh.radius, view, DEFAULT_FOV, size)
                 ref = renderers[False].render(cam, LIGHT, samples=args.reference_samples)
                 inside = binary_erosion(ref.color[..., 3] > 0.999, iterations=1)
                 point_ms = None
@@ -101,7 +102,7 @@ def main() -> int:
         detail = load_detail(SAMPLES / "bricks.paths.json")
         fsize = (args.figure_size, args.figure_size)
         methods = MethodSet(mesh, None, detail, fsize)
-        cam = orbit_camera(mesh.centre, mesh.radius, FIGURE_VIEW, 35.0, fsize)
+        cam = orbit_camera(mesh.centre, mesh.radius, FIGURE_VIEW, DEFAULT_FOV, fsize)
         comp = compare(methods, ["path", "aa", "ss4"], cam, LIGHT, reference_samples=args.reference_samples,
                        frames=args.frames)
         args.figure.parent.mkdir(parents=True, exist_ok=True)

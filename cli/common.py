@@ -5,6 +5,7 @@ from __future__ import annotations
 import contextlib
 import json
 import os
+import sys
 import tempfile
 import time
 from collections.abc import Callable, Iterator
@@ -17,12 +18,10 @@ from rich.console import Console
 from rich.markup import escape
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
+from path_detail.encode.errors import USER_ERRORS, UsageError
+
 console = Console(stderr=True, highlight=False)
 out = Console(highlight=False)
-
-
-class UsageError(ValueError):
-    """Bad input detected by a command (not by a library): one line, exit 2."""
 
 
 def fail(message: str) -> None:
@@ -53,8 +52,9 @@ def check_destination(path: str | os.PathLike[str], option: str, *, folder_ok: b
 def handles_errors(fn: Callable[..., Any]) -> Callable[..., Any]:
     """Turn the project's input errors into one line and exit 2, never a traceback.
 
-    Any ``ValueError`` subclass named ``InputError`` (each stage defines one) or :class:`UsageError`
-    is caught; so are ``OSError`` (unreadable/unwritable files) and ``MemoryError``. Before the command
+    The project's user errors (``encode/errors.py``: :class:`InputError` with its subclasses, among them
+    :class:`UsageError`, and :class:`ContextError`) are caught by type; so are ``OSError``
+    (unreadable/unwritable files) and ``MemoryError``. Before the command
     runs, every destination it was given (the keyword arguments in :data:`DESTINATIONS`) is checked with
     :func:`check_destination`, so that a ``--report`` that cannot be written fails before the command has
     written its other outputs, not after.
@@ -69,14 +69,22 @@ def handles_errors(fn: Callable[..., Any]) -> Callable[..., Any]:
             return fn(*args, **kwargs)
         except typer.Exit:
             raise
-        except (UsageError, OSError, MemoryError) as exc:
+        except (*USER_ERRORS, OSError, MemoryError) as exc:
             fail(_one_line(exc))
         except ValueError as exc:
-            if type(exc).__name__ in ("InputError", "ContextError"):
+            if isinstance(exc, _legacy_input_errors()):
                 fail(_one_line(exc))
             raise
 
     return wrapper
+
+
+def _legacy_input_errors() -> tuple[type[Exception], ...]:
+    """Input errors still defined outside ``encode/errors.py``: ``render/detail.py``'s own ``InputError``
+    (a ``ValueError``), taken only when that module is loaded (else none of it can have been raised)."""
+    detail = sys.modules.get("path_detail.render.detail")
+    legacy = getattr(detail, "InputError", None)
+    return (legacy,) if isinstance(legacy, type) and not issubclass(legacy, USER_ERRORS) else ()
 
 
 def _one_line(exc: BaseException) -> str:

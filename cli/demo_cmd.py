@@ -82,7 +82,7 @@ def demo(
     mesh = load_mesh(model)
     detail = load_detail(exr)
     view, light = (25.0, 55.0, 1.5), (60.0, 45.0)
-    camera = cam.orbit_camera(mesh.centre, mesh.radius, view, 35.0, (size, size))
+    camera = cam.orbit_camera(mesh.centre, mesh.radius, view, cam.DEFAULT_FOV, (size, size))
     renderer = Renderer(mesh, (size, size), detail, RenderOptions(aa=True))
     frame = renderer.render(camera, light)
     still = output / "ornament.png"
@@ -104,7 +104,7 @@ def demo(
                             "seconds": round(time.perf_counter() - t0, 3)}
 
     t0 = step("compare with relief mapping")
-    cam_c = cam.orbit_camera(mesh.centre, mesh.radius, (25.0, 35.0, 1.2), 35.0, (small, small))
+    cam_c = cam.orbit_camera(mesh.centre, mesh.radius, (25.0, 35.0, 1.2), cam.DEFAULT_FOV, (small, small))
     # ms/frame labels are a measured ratio: 3 timed frames each, after the image shown (no extra warm-up)
     comp = compare(methods, ["path", "relief256"], cam_c, light, reference_samples=16, frames=3, warmup=0)
     cmp_png = output / "ornament-compare.png"

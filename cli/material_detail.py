@@ -24,10 +24,7 @@ import shlex
 from dataclasses import dataclass
 from pathlib import Path
 
-
-class InputError(ValueError):
-    """A displacement map named by an MTL that cannot be used (one line, naming the MTL line)."""
-
+from path_detail.encode.errors import InputError
 
 KEYWORDS = ("disp", "map_disp", "bump", "map_bump")
 _ONE_VALUE = ("-blendu", "-blendv", "-boost", "-cc", "-clamp", "-imfchan", "-texres", "-type")
@@ -148,7 +145,7 @@ def vectorized_detail(model: str | Path, ref: DisplacementMap) -> tuple[Path, bo
     try:
         data = ref.path.read_bytes()
     except OSError as exc:
-        raise InputError(f"{ref.where}: {ref.keyword} {ref.path.name}: cannot read ({exc.strerror})") from None
+        raise InputError.at(ref.where, f"{ref.keyword} {ref.path.name}: cannot read ({exc.strerror})") from None
     opts = pipeline.Options()
     if ref.mid_level is not None:
         opts.mid_level = ref.mid_level
@@ -161,13 +158,13 @@ def vectorized_detail(model: str | Path, ref: DisplacementMap) -> tuple[Path, bo
     if ref.keyword in ("bump", "map_bump"):
         buf = oiio.ImageBuf(str(ref.path))
         if buf.has_error:
-            raise InputError(f"{ref.where}: {ref.keyword} {ref.path.name}: cannot read as an image")
+            raise InputError.at(ref.where, f"{ref.keyword} {ref.path.name}: cannot read as an image")
         if _is_normal_map(buf.get_pixels(oiio.FLOAT)):
             raise InputError(f"{ref.where}: {ref.keyword} {ref.path.name} is a normal map, not a height map; "
-                             "give the detail with --detail or a sidecar")
+                             "give the detail with --detail or a sidecar", location=ref.where)
     try:
         res = pipeline.vectorize_file(ref.path, opts)
     except ValueError as exc:
-        raise InputError(f"{ref.where}: {ref.keyword} {ref.path.name}: {exc}") from None
+        raise InputError.at(ref.where, f"{ref.keyword} {ref.path.name}: {exc}") from None
     write_json(dest, res.doc)
     return dest, False

@@ -26,6 +26,8 @@ from typing import Annotated
 import typer
 from rich.table import Table
 
+from path_detail.encode.tolerances import DEFAULT_AA_SAMPLES, DEFAULT_FOV
+
 from .common import Timer, UsageError, atomic_output, handles_errors, out, write_report
 
 AOV_NAMES = ("depth", "normal", "feature")
@@ -53,7 +55,7 @@ def render(
     size: Annotated[str, typer.Option("--size", help="WxH pixels.")] = "512x512",
     view: Annotated[str | None, typer.Option("--view", help="AZIMUTH,ELEVATION[,DISTANCE]: degrees around "
                                               "the model's centre, distance in bounding radii (2.5).")] = None,
-    fov: Annotated[float, typer.Option("--fov", help="Vertical field of view, degrees.")] = 35.0,
+    fov: Annotated[float, typer.Option("--fov", help="Vertical field of view, degrees.")] = DEFAULT_FOV,
     light: Annotated[str | None, typer.Option("--light", help="AZIMUTH,ELEVATION of the light, degrees.")] = None,
     no_shadows: Annotated[bool, typer.Option("--no-shadows", help="Do not trace shadows (section 5.6).")] = False,
     generic: Annotated[bool, typer.Option("--generic", help="Force the all-on shader variant.")] = False,
@@ -61,7 +63,7 @@ def render(
                                       "isolated features, supersampling where CSG is needed.")] = False,
     samples: Annotated[int | None, typer.Option("--samples", min=1, max=1024, help="Samples per pixel: "
                                                 "stratified supersampling (64 makes a converged reference); "
-                                                "with --aa, its supersamples (default 4).")] = None,
+                                                f"with --aa, its supersamples (default {DEFAULT_AA_SAMPLES}).")] = None,
     flat: Annotated[bool, typer.Option("--flat", help="Do not track the mesh's curvature along the ray.")] = False,
     aov: Annotated[str | None, typer.Option("--aov", help="Extra EXR buffers: depth,normal,feature.")] = None,
     time_it: Annotated[bool, typer.Option("--time", help="Also measure ms/frame after writing the image "
@@ -124,7 +126,7 @@ def render(
         return
     timed = time_it or frames is not None or warmup is not None
     # --aa: one draw whose shader supersamples (where CSG is needed); else `passes` stratified draws
-    aa_samples = samples or 4
+    aa_samples = samples or DEFAULT_AA_SAMPLES
     passes = 1 if aa else (samples or 1)
     options = RenderOptions(shadows=not no_shadows, generic=generic, aa=aa, aa_samples=aa_samples,
                             curved=False if flat else None)
@@ -276,7 +278,7 @@ def _turntable(mesh, source, scene, frames, elevation, view, fov, light, size, o
 
         paths_scene = load_any(source).scene
     methods = MethodSet(mesh, paths_scene, scene, size, shadows=shadows, generic=generic)
-    primary = MethodSpec("path", aa=aa, samples=(samples or (4 if aa else 1)))
+    primary = MethodSpec("path", aa=aa, samples=(samples or (DEFAULT_AA_SAMPLES if aa else 1)))
     try:
         if kind == "frames":
             info = run_turntable(methods, output, frames=frames, elevation=elevation, distance=view[2],

@@ -14,6 +14,7 @@ import numpy as np
 from .exr import Encoded
 from .pack import EL_CAP, EL_QUAD, REF_LIMIT
 from .priorities import unpack_relation
+from .tolerances import EL_PERT_SHIFT, EL_Q1_SHIFT, EL_Q2_SHIFT, PERTURBATION_LIMIT, REL_MASK
 
 
 @dataclass(frozen=True)
@@ -116,7 +117,7 @@ def _element(flat, k, prof0, mat0, pert0, cache) -> tuple[DecodedElement, int]:
         return cache[key], k + n_tex
     refs = int(attr[1])
     prof_ref, mat_ref = refs % REF_LIMIT, refs // REF_LIMIT
-    pert = (flags >> 12) & 0xFFF
+    pert = (flags >> EL_PERT_SHIFT) & PERTURBATION_LIMIT
     g = _texel(flat, k + 1)
     if quad:
         g2 = _texel(flat, k + 2)
@@ -128,7 +129,7 @@ def _element(flat, k, prof0, mat0, pert0, cache) -> tuple[DecodedElement, int]:
     el = DecodedElement(
         id=int(attr[3]), quad=quad, cap=bool(flags & EL_CAP),
         points=tuple((float(a), float(b)) for a, b in pts),
-        q1=unpack_relation((flags >> 2) & 31), q2=unpack_relation((flags >> 7) & 31),
+        q1=unpack_relation((flags >> EL_Q1_SHIFT) & REL_MASK), q2=unpack_relation((flags >> EL_Q2_SHIFT) & REL_MASK),
         profile=_profile(flat, prof0 + prof_ref), material=mat_ref // 2,
         perturbation=_perturbation(flat, pert0 + pert - 1) if pert else None,
         s0=float(attr[2]), s1=s1,

@@ -60,12 +60,12 @@ def parse_grid(spec: str | int | tuple[int, int] | None) -> tuple[int, int] | No
         try:
             nums = [int(p) for p in parts]
         except ValueError:
-            raise InputError(f"--grid: expected N or WxH, got {spec!r}") from None
+            raise InputError(f"--grid: expected N or WxH, got {spec!r}", location="--grid") from None
         if len(nums) not in (1, 2):
-            raise InputError(f"--grid: expected N or WxH, got {spec!r}")
+            raise InputError(f"--grid: expected N or WxH, got {spec!r}", location="--grid")
         nu, nv = (nums[0], nums[0]) if len(nums) == 1 else nums
     if not (1 <= nu <= 8192 and 1 <= nv <= 8192):
-        raise InputError(f"--grid: each side must be between 1 and 8192 (got {nu}x{nv})")
+        raise InputError(f"--grid: each side must be between 1 and 8192 (got {nu}x{nv})", location="--grid")
     return nu, nv
 
 
@@ -79,7 +79,7 @@ def encode_scene(
     antialiasing margin in cells added to every footprint."""
     t0 = time.perf_counter()
     if margin_cells < 0:
-        raise InputError(f"--margin must be >= 0 (got {margin_cells})")
+        raise InputError(f"--margin must be >= 0 (got {margin_cells})", location="--margin")
     els = flatten(scene)
     real = ~els.cap
     size = parse_grid(grid)

@@ -14,11 +14,9 @@ from pathlib import Path
 import numpy as np
 import OpenImageIO as oiio
 
+from .errors import EncodedReadError
+
 PREFIX = "pathdetail:"
-
-
-class EncodedReadError(ValueError):
-    """Not a path-detail texture file (one-line message)."""
 
 
 InputError = EncodedReadError
@@ -76,17 +74,17 @@ def read_encoded(path: str | os.PathLike[str]) -> Encoded:
     """Read a file written by :func:`write_encoded`. Raises :class:`EncodedReadError` otherwise."""
     inp = oiio.ImageInput.open(str(path))
     if inp is None:
-        raise EncodedReadError(f"{path}: cannot read as an image: {oiio.geterror().strip() or 'unknown error'}")
+        raise EncodedReadError.at(path, f"cannot read as an image: {oiio.geterror().strip() or 'unknown error'}")
     try:
         parts = []
         meta: dict[str, int | float | str] = {}
         for sub in range(2):
             if not inp.seek_subimage(sub, 0):
                 part = ("grid", "data")[sub]
-                raise EncodedReadError(f"{path}: not a path-detail texture file (it has no '{part}' part)")
+                raise EncodedReadError.at(path, f"not a path-detail texture file (it has no '{part}' part)")
             spec = inp.spec()
             if spec.nchannels != 4:
-                raise EncodedReadError(f"{path}: not a path-detail texture file (part {sub} is not RGBA)")
+                raise EncodedReadError.at(path, f"not a path-detail texture file (part {sub} is not RGBA)")
             if sub == 0:
                 for attr in spec.extra_attribs:
                     if attr.name.startswith(PREFIX):
@@ -96,7 +94,7 @@ def read_encoded(path: str | os.PathLike[str]) -> Encoded:
     finally:
         inp.close()
     if meta.get("format") != "path-detail/textures":
-        raise EncodedReadError(f"{path}: not a path-detail texture file (no pathdetail:format attribute)")
+        raise EncodedReadError.at(path, "not a path-detail texture file (no pathdetail:format attribute)")
     if int(meta.get("version", 0)) != 1:
-        raise EncodedReadError(f"{path}: texture layout version {meta.get('version')} is not supported (expected 1)")
+        raise EncodedReadError.at(path, f"texture layout version {meta.get('version')} is not supported (expected 1)")
     return Encoded(grid=parts[0], data=parts[1], meta=meta)

@@ -44,7 +44,7 @@ def read_trimesh(path: str | Path) -> trimesh.Trimesh:
     concatenated). Raises InputError (one line) for unreadable files, volumes, point clouds and lines."""
     path = Path(path)
     if not path.is_file():
-        raise InputError(f"{path}: no such mesh file")
+        raise InputError.at(path, "no such mesh file")
     if _suffix(path) in trimesh_formats():
         return _read_with_trimesh(path)
     return _read_with_pyvista(path)
@@ -55,16 +55,16 @@ def _read_with_trimesh(path: Path) -> trimesh.Trimesh:
         scene = trimesh.load_scene(path, process=False)
         geometry = scene.dump()
     except Exception as exc:  # trimesh raises many kinds for a broken file
-        raise InputError(f"{path}: cannot read mesh ({_oneline(exc)})") from exc
+        raise InputError.at(path, f"cannot read mesh ({_oneline(exc)})") from exc
     meshes = [g for g in geometry if isinstance(g, trimesh.Trimesh) and len(g.faces) > 0]
     if not meshes:
         points = sum(len(getattr(g, "vertices", ())) for g in geometry)
         if any(isinstance(g, trimesh.path.path.Path) for g in geometry):
-            raise InputError(f"{path}: only lines, no surface to render on (a mesh needs faces)")
+            raise InputError.at(path, "only lines, no surface to render on (a mesh needs faces)")
         if points:
             raise InputError(f"{path}: {points} points and no faces (a point cloud or lines): no surface "
-                             "to render on")
-        raise InputError(f"{path}: no triangles in the file")
+                             "to render on", location=path)
+        raise InputError.at(path, "no triangles in the file")
     return meshes[0] if len(meshes) == 1 else trimesh.util.concatenate(meshes)
 
 
@@ -89,10 +89,10 @@ def _read_with_pyvista(path: Path) -> trimesh.Trimesh:
             try:
                 data = pv.read(path)
             except Exception as exc:
-                raise InputError(f"{path}: cannot read mesh ({_oneline(exc)})") from exc
+                raise InputError.at(path, f"cannot read mesh ({_oneline(exc)})") from exc
             return _surface_of(pv, data, path)
     except ImportError as exc:
-        raise InputError(f"{path}: reading .{_suffix(path)} needs pyvista ({_oneline(exc)})") from exc
+        raise InputError.at(path, f"reading .{_suffix(path)} needs pyvista ({_oneline(exc)})") from exc
 
 
 def _surface_of(pv, data, path: Path) -> trimesh.Trimesh:
@@ -100,7 +100,7 @@ def _surface_of(pv, data, path: Path) -> trimesh.Trimesh:
     if isinstance(data, pv.MultiBlock):
         data = data.combine() if data.n_blocks else None
     if data is None or not isinstance(data, pv.DataSet) or data.n_points == 0:
-        raise InputError(f"{path}: no triangles in the file")
+        raise InputError.at(path, "no triangles in the file")
     if not isinstance(data, pv.PolyData):
         try:
             from vtkmodules.vtkCommonDataModel import vtkCellTypeUtilities as cell_types  # VTK >= 9.6
@@ -112,7 +112,7 @@ def _surface_of(pv, data, path: Path) -> trimesh.Trimesh:
             types = np.asarray(getattr(data, "celltypes", []))
             cells = f"{int(np.isin(types, volume).sum())} 3D cells" if types.size else "3D cells"
             raise InputError(f"{path}: a volume mesh ({cells} of {data.n_cells}): render its surface "
-                             "instead (e.g. pyvista's extract_surface(), saved as .vtp)")
+                             "instead (e.g. pyvista's extract_surface(), saved as .vtp)", location=path)
         from vtkmodules.vtkFiltersGeometry import vtkDataSetSurfaceFilter
 
         surface = vtkDataSetSurfaceFilter()
@@ -122,8 +122,8 @@ def _surface_of(pv, data, path: Path) -> trimesh.Trimesh:
     if np.asarray(data.faces).size + np.asarray(data.strips).size == 0:
         if data.n_lines:
             n = int(data.n_lines)
-            raise InputError(f"{path}: only lines ({n} polyline{'s' if n != 1 else ''}), no surface to render on")
-        raise InputError(f"{path}: a point cloud ({data.n_points} points, no faces): no surface to render on")
+            raise InputError.at(path, f"only lines ({n} polyline{'s' if n != 1 else ''}), no surface to render on")
+        raise InputError.at(path, f"a point cloud ({data.n_points} points, no faces): no surface to render on")
     tri = data.triangulate(pass_lines=False, pass_verts=False)
     corners = np.asarray(tri.regular_faces, dtype=np.int64).reshape(-1)
     used, inverse = np.unique(corners, return_inverse=True)

@@ -11,14 +11,24 @@ import numpy as np
 from .elements import Elements
 from .paths import Scene
 from .priorities import CellLists
+from .tolerances import CELL_CROSSING as FLAG_CROSSING
+from .tolerances import CELL_ISOLATED as FLAG_ISOLATED
+from .tolerances import CELL_MULTI as FLAG_MULTI
+from .tolerances import CELL_QUAD as FLAG_QUAD
+from .tolerances import CELL_SPECIAL as FLAG_SPECIAL
+from .tolerances import (
+    CROSSING_MIN_SIN,
+    EL_CAP,
+    EL_PERT_SHIFT,
+    EL_Q1_SHIFT,
+    EL_Q2_SHIFT,
+    EL_QUAD,
+    MATERIAL_LIMIT,
+    PERTURBATION_LIMIT,
+    REF_LIMIT,
+)
 
 LAYOUT_VERSION = 1
-REF_LIMIT = 65536  # profile_ref + REF_LIMIT * material_ref < 2^24 (exact in float32)
-MATERIAL_LIMIT = 256  # material texels (two per material)
-PERTURBATION_LIMIT = 4095  # perturbation texels (12 bits in the flags)
-
-FLAG_ISOLATED, FLAG_MULTI, FLAG_SPECIAL, FLAG_CROSSING, FLAG_QUAD = 1, 2, 4, 8, 16
-EL_QUAD, EL_CAP = 1, 2
 
 
 @dataclass
@@ -59,9 +69,6 @@ def _perturbation_texels(p: dict) -> list[list[float]]:
     return head + [vals[i : i + 4] for i in range(0, len(vals), 4)]
 
 
-#: chord pairs closer to parallel than this (|sin| of their angle) are not a crossing: their intersection is
-#: numerically meaningless (collinear pieces of two paths would otherwise be flagged at random)
-CROSSING_MIN_SIN = 1e-9
 _PAIR_BATCH = 1 << 20  # pairs expanded at a time (bounds memory)
 
 
@@ -305,7 +312,7 @@ def pack(scene: Scene, els: Elements, lists: CellLists, nu: int, nv: int) -> Pac
         pe = np.array([0] + [o + 1 for o in pert_off], dtype=np.int64)  # index k + 1: perturbation k
         pk = els.perturbation[E]
         flags = (np.where(els.quad[E], EL_QUAD, 0) | np.where(els.cap[E], EL_CAP, 0)
-                 | (lists.q1[ent] << 2) | (lists.q2[ent] << 7) | (pe[pk + 1] << 12))
+                 | (lists.q1[ent] << EL_Q1_SHIFT) | (lists.q2[ent] << EL_Q2_SHIFT) | (pe[pk + 1] << EL_PERT_SHIFT))
         refs = po[els.profile[E]] + REF_LIMIT * (2 * els.material[E])
         flat[rec_off] = np.stack([flags, refs, els.s0[E], E], axis=1)
         P = els.p[E]

@@ -21,6 +21,7 @@ from typing import Annotated, Any, Literal
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
 from . import tolerances as tol
+from .errors import InputError
 
 FORMAT = "path-detail/paths"
 VERSION = 1
@@ -33,10 +34,6 @@ Unit = Annotated[float, Field(allow_inf_nan=False, ge=0.0, le=1.0)]
 RGB = tuple[Unit, Unit, Unit]
 Positive = Annotated[float, Field(allow_inf_nan=False, gt=0.0)]
 NonNegative = Annotated[float, Field(allow_inf_nan=False, ge=0.0)]
-
-
-class InputError(ValueError):
-    """Bad input: the message is one line and names the file and JSON location."""
 
 
 class _Model(BaseModel):
@@ -195,13 +192,13 @@ def read_json(path: str | FsPath) -> Any:
     try:
         text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"{path}: cannot read: {exc.strerror if isinstance(exc, OSError) else exc}") from None
+        raise InputError.at(path, f"cannot read: {exc.strerror if isinstance(exc, OSError) else exc}") from None
     try:
         doc = json.loads(text, parse_constant=_reject_constant)
     except json.JSONDecodeError as exc:
-        raise InputError(f"{path}: malformed JSON at line {exc.lineno} column {exc.colno}: {exc.msg}") from None
+        raise InputError.at(path, f"malformed JSON at line {exc.lineno} column {exc.colno}: {exc.msg}") from None
     except _ConstantError as exc:
-        raise InputError(f"{path}: {exc}") from None
+        raise InputError.at(path, str(exc)) from None
     return doc
 
 
@@ -216,11 +213,11 @@ def _reject_constant(name: str) -> float:
 def parse_scene(doc: Any, source: str = "<dict>") -> LoadedScene:
     """Validate a decoded JSON document; see :func:`load_scene`."""
     if not isinstance(doc, dict):
-        raise InputError(f"{source}: the document must be a JSON object")
+        raise InputError.at(source, "the document must be a JSON object")
     if doc.get("format") != FORMAT:
-        raise InputError(f"{source}: format: expected {FORMAT!r} (got {doc.get('format')!r})")
+        raise InputError.at(source, f"format: expected {FORMAT!r} (got {doc.get('format')!r})")
     if doc.get("version") != VERSION:
-        raise InputError(f"{source}: version: this reader understands version {VERSION} (got {doc.get('version')!r})")
+        raise InputError.at(source, f"version: this reader understands version {VERSION} (got {doc.get('version')!r})")
     try:
         scene = Scene.model_validate(doc)
     except ValidationError as exc:
@@ -228,12 +225,12 @@ def parse_scene(doc: Any, source: str = "<dict>") -> LoadedScene:
         msg = err["msg"].removeprefix("Value error, ")
         got = err.get("input")
         extra = "" if isinstance(got, dict | list) or got is None else f" (got {got!r})"
-        raise InputError(f"{source}: {format_loc(tuple(err['loc']))}: {msg}{extra}") from None
+        raise InputError.at(f"{source}: {format_loc(tuple(err['loc']))}", f"{msg}{extra}") from None
     for i, p in enumerate(scene.paths):
         if p.profile not in scene.profiles:
-            raise InputError(f"{source}: paths[{i}].profile: unknown profile id {p.profile!r}")
+            raise InputError.at(f"{source}: paths[{i}].profile", f"unknown profile id {p.profile!r}")
         if p.material is not None and p.material not in scene.materials:
-            raise InputError(f"{source}: paths[{i}].material: unknown material id {p.material!r}")
+            raise InputError.at(f"{source}: paths[{i}].material", f"unknown material id {p.material!r}")
     scene, warnings = _drop_zero_length(scene, source)
     return LoadedScene(scene=scene, warnings=warnings, source=source)
 

@@ -16,15 +16,16 @@ from dataclasses import dataclass
 import numpy as np
 
 from .elements import CAP, TJUNCTION, Elements, Relation
+from .tolerances import REL_END_SHIFT, REL_KIND_SHIFT
 
 
 def pack_relation(side: int, kind: int, end: int) -> int:
-    return side | (kind << 2) | (end << 4)
+    return side | (kind << REL_KIND_SHIFT) | (end << REL_END_SHIFT)
 
 
 def unpack_relation(q: int) -> tuple[int, int, int]:
     """``(side, kind, end)`` of a packed 5-bit relation."""
-    return q & 3, (q >> 2) & 3, (q >> 4) & 1
+    return q & 3, (q >> REL_KIND_SHIFT) & 3, (q >> REL_END_SHIFT) & 1
 
 
 @dataclass
@@ -80,8 +81,8 @@ def order_cells(cell_of: np.ndarray, elem_of: np.ndarray, els: Elements) -> Cell
 
     # relation lookup by unordered pair
     pair_key = np.minimum(rel_a, rel_b) * n + np.maximum(rel_a, rel_b)
-    tag_a = a_side | (kind << 2) | (a_end << 4)
-    tag_b = b_side | (kind << 2) | (b_end << 4)
+    tag_a = a_side | (kind << REL_KIND_SHIFT) | (a_end << REL_END_SHIFT)
+    tag_b = b_side | (kind << REL_KIND_SHIFT) | (b_end << REL_END_SHIFT)
     uniq, first_idx, inv, cnt = np.unique(pair_key, return_index=True, return_inverse=True, return_counts=True)
     sequential = np.isin(np.abs(key[rel_a] - key[rel_b]), (1, 2, 3)) & (kind != TJUNCTION)
     complex_rel = np.flatnonzero(~sequential | (cnt[inv.reshape(-1)] > 1))

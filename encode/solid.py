@@ -22,9 +22,7 @@ import numpy as np
 
 from .elements import CAP, CORNER, TJUNCTION, Elements, flatten
 from .paths import Scene
-
-_EPS_H = 1e-12
-
+from .tolerances import SOLID_MOUTH_EPS as _EPS_H
 
 # --- profile polygons --------------------------------------------------------------------------------
 

@@ -1,68 +1,13 @@
 """Read an SVG drawing as a paths.json (version 1) scene.
 
-:func:`read_svg` parses a file and returns :func:`~path_detail.encode.paths.parse_scene`'s
-:class:`LoadedScene`, so every paths.json check applies; :func:`svg_to_document` returns the paths.json
-document (a plain dict) it validates.
-
-Geometry
-    ``<path d>`` (commands M L H V Q T C S A Z, absolute and relative, implicit repeats) and the basic
-    shapes ``<line>``, ``<polyline>``, ``<polygon>``, ``<rect>`` (rounded too), ``<circle>``,
-    ``<ellipse>``, in document order. Each subpath (``M …``) becomes one path; ``Z`` makes it
-    ``closed`` (a final line that returns to the start, within ``NODE_EPS``, is dropped: ``closed`` adds
-    it back). Cubics are split into ``n`` quadratics on equal parameter steps, each the midpoint
-    approximation ``(3(c1 + c2) - p0 - p3) / 4``, whose parametric error is exactly
-    ``sqrt(3)/36 |p3 - 3 c2 + 3 c1 - p0| / n^3`` (the third derivative is constant, so halving at
-    ``t = 0.5`` would split every piece alike: the smallest ``n`` is taken directly). Elliptical arcs go
-    straight to quadratics (control point at the tangent intersection of a circular arc of half-angle
-    ``a``, radial error ``(cos a + sec a)/2 - 1``, mapped by the ellipse's and the drawing's affine
-    map). Both stay within ``tolerance`` in UV units.
-    Ignored, with a warning: ``<text>``, ``<use>``, ``<image>``, nested ``<svg>``. Skipped silently:
-    the contents of ``<defs>``, ``<clipPath>``, ``<mask>``, ``<symbol>``, ``<marker>``, ``<pattern>``,
-    ``<metadata>``, and anything with ``display:none`` (hidden Inkscape layers) or
-    ``visibility:hidden``. Fill is ignored; unstroked shapes (``stroke="none"``) are kept.
-
-Coordinates
-    ``viewBox="minx miny w h"`` maps onto the tile with ``v`` up: ``u = (x - minx)/w``,
-    ``v = 1 - (y - miny)/h``; a non-square viewBox is stretched (``u`` by ``w``, ``v`` by ``h``) and
-    widths are measured by ``w``. Without a viewBox, ``width``/``height`` (units px, mm, cm, in, pt, pc;
-    no percentages) give ``0 0 width height`` in px; with neither, the file is rejected.
-    ``preserveAspectRatio`` is ignored. ``transform`` on the shape and on every ancestor (``matrix``,
-    ``translate``, ``scale``, ``rotate``, ``skewX``, ``skewY``) is composed exactly; the stroke width is
-    scaled by ``sqrt(|det|)`` of the composed linear part, so under shear or non-uniform scale it is the
-    width of equal area, not the stroke's true (varying) width.
-
-Attributes (on the shape, else inherited from the nearest ancestor, ``<svg>`` included; inline ``style``
-wins over the presentation attribute on the same element)
-    ``stroke-width``  the full width, user units (px, mm, … and % of the viewBox's normalized diagonal
-                      accepted); default ``DEFAULT_WIDTH_FRACTION`` (1 %) of the viewBox width. Must be > 0.
-    ``data-profile``  a name in :data:`PROFILES`; default ``"v"``.
-    ``data-depth``    the profile's depth (or height, for ridge and letter) as a fraction of the full
-                      width; default ``0.5``. Must be > 0.
-    ``data-material`` ``"default"`` (the base material, the default), a name in :data:`MATERIALS`, or
-                      ``#rrggbb`` / ``#rgb`` (sRGB, converted to linear diffuse; specular and shininess
-                      are paths.json's defaults; the material's id is the lowercase ``#rrggbb``).
-    ``data-caps``     ``both`` (default), ``start``, ``end`` or ``none``.
-    ``data-profile-points``  the exact profile, ``offset,height`` pairs in user units (heights negative
-                      below the base), as ``path-detail vectorize --svg`` writes it: it then gives the
-                      profile, width and depth, and ``data-profile`` / ``data-depth`` / ``stroke-width``
-                      are not used for them.
-
-Profiles (:data:`PROFILES`) are defined at full width 1 (offsets in [-0.5, 0.5]) with max ``|height|``
-0.5, so a path gets ``width`` = its stroke width in UV and ``depth = 2 · data-depth · width``: the
-scaled profile is ``width`` wide and ``data-depth · width`` deep. Heights are negative below the base.
-
-    ``v``       V groove                      (-0.5, 0) (0, -0.5) (0.5, 0)
-    ``u``       rounded groove, 8 facets      a half circle of radius 0.5 below the base
-    ``box``     flat bottom, vertical walls   (-0.5, 0) (-0.5, -0.5) (0.5, -0.5) (0.5, 0)
-    ``ridge``   triangular protrusion         (-0.5, 0) (0, 0.5) (0.5, 0)
-    ``letter``  flat-topped protrusion        (-0.5, 0) (-0.5, 0.5) (0.5, 0.5) (0.5, 0)
-
-Only the profiles and materials that paths use are written. Every path gets an ``id``: the element's
-``id`` (``id#k`` for its k-th subpath, k ≥ 2), else ``tag[n]`` (the n-th such element, 1-based).
-
-Errors are :class:`InputError` with one line naming the file and, where one is to blame, the element
-(``drawing.svg: <path id="groove">: d: expected a number at character 12``). Documents declaring
-entities (``<!ENTITY``) are refused, as the standard library parser would expand them.
+Contract: :func:`read_svg` parses a file and returns :func:`~path_detail.encode.paths.parse_scene`'s
+:class:`LoadedScene` (UV, ``v`` up), so every paths.json check applies; :func:`svg_to_document` returns the
+paths.json document (a plain dict) it validates. Strokes of ``<path d>`` and the basic shapes become paths
+(cubics and arcs as quadratics within ``tolerance``, UV); ``data-profile``, ``data-depth``,
+``data-material``, ``data-caps`` and ``data-profile-points`` choose the cross-section (:data:`PROFILES`,
+:data:`MATERIALS`). Errors are :class:`InputError`, one line naming the file and, where one is to blame, the
+element. The spec, with the exact rules, is ``docs/format.md``, "SVG"; the defaults and limits are the
+``SVG_*`` entries of ``encode/tolerances.py``.
 """
 
 from __future__ import annotations
@@ -104,15 +49,6 @@ MATERIALS: dict[str, dict[str, Any]] = {
     "dark": {"diffuse": [0.05, 0.05, 0.055], "specular": [0.15, 0.15, 0.15], "shininess": 32.0},
 }
 
-DEFAULT_PROFILE = "v"
-DEFAULT_DEPTH = 0.5
-#: stroke width when none is given, as a fraction of the viewBox width.
-DEFAULT_WIDTH_FRACTION = 0.01
-DEFAULT_TOLERANCE = 1e-4
-#: most quadratics one cubic or arc may become (only a tiny tolerance reaches it; a warning says so).
-MAX_PIECES = 4096
-#: UV coordinates (and arc radii) beyond this are rejected before curve splitting (paths.json allows [-1, 2]).
-_FAR = 1e6
 
 _CAPS = ("both", "start", "end", "none")
 _SKIP = {
@@ -147,13 +83,13 @@ class _Bad(ValueError):
 # --- entry points ----------------------------------------------------------------------------------
 
 
-def read_svg(path: str | FsPath, *, tolerance: float = DEFAULT_TOLERANCE) -> LoadedScene:
+def read_svg(path: str | FsPath, *, tolerance: float = tol.SVG_TOLERANCE) -> LoadedScene:
     """Read an SVG file as a validated scene (UV, ``v`` up). Raises :class:`InputError` (one line)."""
     doc, warnings, labels = _convert(FsPath(path), tolerance)
     return _validate(doc, str(path), warnings, labels)
 
 
-def svg_to_document(text_or_path: str | FsPath, tolerance: float = DEFAULT_TOLERANCE) -> dict[str, Any]:
+def svg_to_document(text_or_path: str | FsPath, tolerance: float = tol.SVG_TOLERANCE) -> dict[str, Any]:
     """The paths.json document (a dict, not yet validated) of SVG text or of an SVG file.
 
     A :class:`pathlib.Path`, or a string without ``<``, is a file name; any other string is SVG text.
@@ -168,7 +104,7 @@ def _validate(doc: dict[str, Any], source: str, warnings: list[str], labels: lis
     try:
         loaded = parse_scene(doc, source=source)
     except InputError as exc:
-        raise InputError(name(str(exc))) from None
+        raise InputError(name(str(exc)), location=exc.location and name(exc.location)) from None
     loaded.warnings = warnings + [name(w) for w in loaded.warnings]
     return loaded
 
@@ -184,21 +120,21 @@ def _convert(src: str | FsPath, tolerance: float) -> tuple[dict[str, Any], list[
         try:
             data = FsPath(src).read_bytes()
         except OSError as exc:
-            raise InputError(f"{source}: cannot read: {exc.strerror or exc}") from None
+            raise InputError.at(source, f"cannot read: {exc.strerror or exc}") from None
     text = data if isinstance(data, str) else data.decode("latin-1") + data.decode("utf-16", "ignore")
     if "<!ENTITY" in text:
-        raise InputError(f"{source}: entity declarations (<!ENTITY) are not accepted")
+        raise InputError.at(source, "entity declarations (<!ENTITY) are not accepted")
     try:
         root = ET.fromstring(data)
     except ET.ParseError as exc:
-        raise InputError(f"{source}: not well-formed XML: {exc}") from None
+        raise InputError.at(source, f"not well-formed XML: {exc}") from None
     ns, tag = _split(root.tag)
     if tag != "svg" or ns not in ("", SVG_NS):
-        raise InputError(f"{source}: the root element is <{root.tag}>, not <svg>")
+        raise InputError.at(source, f"the root element is <{root.tag}>, not <svg>")
     try:
         view = _viewbox(root)
     except _Bad as exc:
-        raise InputError(f"{source}: <svg>: {exc}") from None
+        raise InputError.at(source, f"<svg>: {exc}") from None
     reader = _Reader(source, view, tolerance)
     reader.walk(root, [root], np.eye(3))
     return reader.document(), reader.warnings, reader.labels
@@ -249,7 +185,7 @@ class _Reader:
                 else:
                     self.walk(child, styles, m)
             except _Bad as exc:
-                raise InputError(f"{self.source}: {label}: {exc}") from None
+                raise InputError.at(f"{self.source}: {label}", str(exc)) from None
 
     def shape(self, el: ET.Element, tag: str, n: int, label: str, styles: list[ET.Element], ctm: np.ndarray) -> None:
         subpaths = _path_data(el.get("d", "")) if tag == "path" else _basic_shape(el, tag)
@@ -263,7 +199,7 @@ class _Reader:
             raise _Bad("transform: the composed transform is singular or not finite")
         sw = _prop(styles, "stroke-width")
         if sw is None:
-            width = DEFAULT_WIDTH_FRACTION
+            width = tol.SVG_DEFAULT_WIDTH_FRACTION
         else:
             width = _length(sw, "stroke-width", self.view) * math.sqrt(det) / self.view[2]
             if not width > 0:
@@ -326,12 +262,12 @@ class _Reader:
         return {"profile": key, "width": w, "depth": d}
 
     def builtin_profile(self, styles: list[ET.Element], width: float) -> dict[str, Any]:
-        profile = _prop(styles, "data-profile") or DEFAULT_PROFILE
+        profile = _prop(styles, "data-profile") or tol.SVG_DEFAULT_PROFILE
         if profile not in PROFILES:
             raise _Bad(f"data-profile: unknown profile {profile!r} (built-in: {', '.join(PROFILES)})")
         raw = _prop(styles, "data-depth")
         try:
-            frac = DEFAULT_DEPTH if raw is None else float(raw)
+            frac = tol.SVG_DEFAULT_DEPTH if raw is None else float(raw)
         except ValueError:
             raise _Bad(f"data-depth: not a number ({raw!r})") from None
         if not (frac > 0 and math.isfinite(frac)):
@@ -345,7 +281,7 @@ class _Reader:
         for seg in segs:
             kind = seg[0]
             pts = [seg[-1]] if kind == "A" else seg[1:]
-            if not all(abs(v) < _FAR for p in [start, *pts] for v in _uv(m, p)):
+            if not all(abs(v) < tol.SVG_FAR for p in [start, *pts] for v in _uv(m, p)):
                 raise _Bad("coordinates far outside the tile")
             if kind == "L":
                 out.append({"kind": "line", "to": _uv(m, seg[1])})
@@ -357,14 +293,14 @@ class _Reader:
                 out += [{"kind": "quad", "ctrl": _pt(c), "to": _pt(p)} for c, p in quads]
                 out[-1]["to"] = _uv(m, seg[3])
                 if capped:
-                    self.warnings.append(f"{self.source}: {where}: a cubic needs over {MAX_PIECES} quadratics")
+                    self.warnings.append(f"{self.source}: {where}: a cubic needs over {tol.SVG_MAX_PIECES} quadratics")
             else:  # "A": (rx, ry, phi_deg, large, sweep, p0, p1)
                 quads, capped = _arc_to_quads(seg[1:], m, self.tol)
                 out += [{"kind": "quad", "ctrl": _pt(c), "to": _pt(p)} for c, p in quads]
                 if quads:
                     out[-1]["to"] = _uv(m, seg[7])
                 if capped:
-                    self.warnings.append(f"{self.source}: {where}: an arc needs over {MAX_PIECES} quadratics")
+                    self.warnings.append(f"{self.source}: {where}: an arc needs over {tol.SVG_MAX_PIECES} quadratics")
             if out:
                 cur = out[-1]["to"]
         return out
@@ -378,15 +314,15 @@ def cubic_to_quads(p0, c1, c2, p3, tolerance: float) -> tuple[list[tuple[np.ndar
 
     The cubic is cut into ``n`` equal parameter steps and each piece replaced by its midpoint quadratic;
     the parametric distance is at most ``sqrt(3)/36 |p3 - 3c2 + 3c1 - p0| / n^3``. Returns the pieces
-    and whether ``n`` was capped at ``MAX_PIECES`` (the bound then exceeds ``tolerance``).
+    and whether ``n`` was capped at ``tol.SVG_MAX_PIECES`` (the bound then exceeds ``tolerance``).
     """
     p = [np.asarray(v, dtype=float) for v in (p0, c1, c2, p3)]
     err = math.sqrt(3) / 36 * float(np.linalg.norm(p[3] - 3 * p[2] + 3 * p[1] - p[0]))
     n = max(1, math.ceil((err / tolerance) ** (1 / 3) - 1e-9))
     while err / n**3 > tolerance:
         n += 1
-    capped = n > MAX_PIECES
-    n = min(n, MAX_PIECES)
+    capped = n > tol.SVG_MAX_PIECES
+    n = min(n, tol.SVG_MAX_PIECES)
     out = []
     for i in range(n):
         a, b = i / n, (i + 1) / n
@@ -425,13 +361,13 @@ def _arc_to_quads(arc, m: np.ndarray, tolerance: float) -> tuple[list[tuple[np.n
         dth -= 2 * math.pi
     ell = np.array([[cphi, -sphi], [sphi, cphi]]) @ np.diag([rx, ry])  # unit circle -> user space
     sigma = float(np.linalg.norm(m[:2, :2] @ ell, 2))  # its largest stretch into UV
-    if not sigma < _FAR:
+    if not sigma < tol.SVG_FAR:
         raise _Bad("d: arc radii far too large for the tile")
     n = max(1, math.ceil(abs(dth) / (math.pi / 2)))
-    while n <= MAX_PIECES and sigma * _arc_error(abs(dth) / (2 * n)) > tolerance:
+    while n <= tol.SVG_MAX_PIECES and sigma * _arc_error(abs(dth) / (2 * n)) > tolerance:
         n = max(n + 1, int(n * 1.2))
-    capped = n > MAX_PIECES
-    n = min(n, MAX_PIECES)
+    capped = n > tol.SVG_MAX_PIECES
+    n = min(n, tol.SVG_MAX_PIECES)
     half = dth / (2 * n)
     out = []
     for i in range(1, n + 1):

@@ -1,47 +1,13 @@
 """World-space paths: polylines drawn in 3D on a mesh, carried into texture space (paper §4.1).
 
-A paths.json document may carry, beside its texture-space ``paths``, a top-level ``world_paths`` list
-(``docs/format.md``, "World-space paths"). Each entry is a polyline of 3D points on a mesh's surface with
-a profile, a material and a ``width`` / ``depth`` in **world units**::
-
-    {"world_paths": [{"id": "ring", "points3d": [[0.35, 0, 0], [0, 0, 0.35], ...], "closed": true,
-                      "profile": "v", "width": 0.02, "depth": 0.01, "caps": "both"}]}
-
-:func:`load_world_scene` turns every world path into ordinary texture-space paths and validates the
-result with :func:`path_detail.encode.paths.parse_scene`:
-
-1. every given point is moved to the closest point of the mesh surface (``trimesh.proximity``); one
-   farther than ``OFF_SURFACE_REL`` times the mesh's bounding-box diagonal is an error naming the path and
-   the point; its UV is interpolated from the triangle's barycentric coordinates;
-2. between points the path follows the surface: the midpoint of two neighbouring surface points is
-   projected onto the surface and inserted, recursively, until the samples are at most
-   ``SAMPLE_STEP_EDGES`` median edge lengths apart (geodesic-ish; every projected midpoint lies close to
-   the surface, where the closest point is well defined, unlike the samples of a deep chord);
-3. where consecutive samples lie on faces that are not UV-continuous (a seam: faces sharing an edge whose
-   UVs differ; the charts of a cylinder's or sphere's single strip meet themselves this way, so this is
-   decided per pair of faces, not by chart labels), the interval is halved until the two faces share
-   the seam edge, the crossing is the point of that edge closest to the path, and the path is split there:
-   the piece before ends on the seam at the edge's UV on its side, the piece after starts at the edge's UV
-   on the other side. Seam ends get no cap (``caps`` ``start`` / ``end`` / ``none``: open ends), so no
-   groove closes at a seam; a closed path that crosses seams is rotated so that its pieces run from seam
-   to seam; one that crosses none stays a closed path. An open end stops on its normal line: where the
-   crossing is oblique, the end is carried straight on past the seam (:func:`_seam_extension`) into empty
-   UV space so that the groove reaches the seam across its whole width;
-4. each piece's UV polyline is refit by lines and quadratic Béziers within ``fit_tol`` (UV; default
-   ``FIT_TOL``, half a pixel of a 1024 map, the vectorizer's default), greedily, each segment as long as
-   a least-squares fit still holds within the tolerance both ways (samples to curve, curve to samples);
-5. ``width`` and ``depth`` become texture units by dividing by the piece's UV scale: the world length per
-   texture unit ``sqrt(|dP/du| |dP/dv|)`` of the triangles under the path (the convention the renderer
-   uses to turn texture units of height back into world units), averaged over the piece by world arc
-   length. A warning names every path whose scale varies by more than ``SCALE_WARN_RATIO`` along its
-   length (the method assumes a low-distortion parametrization).
-
-Perturbations follow the path across its pieces: ``taper`` and ``sampled`` are evaluated over the whole
-world path's length and cut per piece; a ``sine``'s ``period`` is in world units.
-
-Meshes come from a file (:func:`load_surface`: trimesh, UVs from the file, xatlas when it has none — the
-same call the renderer makes) or from any object with ``positions`` (n, 3), ``faces`` (m, 3) and ``uvs``
-(n, 2), such as the renderer's ``MeshData``.
+Contract: :func:`load_world_scene` / :func:`parse_world_scene` take a paths.json document whose
+``world_paths`` (points on the mesh's surface, ``width`` / ``depth`` in world units) and a mesh (a file
+through :func:`load_surface`, or any object with ``positions`` (n, 3), ``faces`` (m, 3) and ``uvs`` (n, 2),
+such as the renderer's ``MeshData``), and return the validated texture-space scene: each world path
+projected onto the surface, sampled along it, split at UV seams into open-ended pieces, refit by lines and
+quadratics within ``fit_tol`` (UV) and scaled by the UV scale under it. Errors are :class:`InputError`
+naming the path and point. The spec is ``docs/format.md``, "World-space paths"; the tolerances are the
+``WORLD_*`` entries of ``encode/tolerances.py``.
 """
 
 from __future__ import annotations
@@ -72,32 +38,6 @@ from .paths import (
     parse_scene,
     read_json,
 )
-
-#: a given point may lie at most this fraction of the mesh's bounding-box diagonal from its surface.
-OFF_SURFACE_REL = 0.01
-#: samples along the surface between two given points are at most this many median edge lengths of the
-#: mesh apart (midpoint subdivision, each midpoint projected: the path "follows the surface").
-SAMPLE_STEP_EDGES = 0.125
-#: at most this many samples per world path (the step grows for very long paths).
-MAX_SAMPLES = 50_000
-#: rounds of midpoint subdivision at most (2^SUBDIVIDE_LEVELS samples between two given points).
-SUBDIVIDE_LEVELS = 24
-#: default refit tolerance, UV: 0.5 px of a 1024 map (the vectorizer's default).
-FIT_TOL = 0.5 / 1024
-#: warn when the UV scale under a path varies by more than this factor along it.
-SCALE_WARN_RATIO = 2.0
-#: vertices closer than this fraction of the bounding-box diagonal are one surface point (seams
-#: duplicate vertices with different UVs).
-WELD_REL = 1e-7
-#: a shared edge is a seam when its ends' UVs differ by more than this between its two faces.
-SEAM_UV_EPS = 1e-6
-#: bisection steps that locate a seam crossing between two samples (2^-40 of the sample spacing).
-SEAM_BISECT_STEPS = 40
-
-#: an open end at an oblique seam crossing is carried past the seam by at most this many half-widths.
-SEAM_EXTEND_MAX = 4.0
-#: a quadratic is tried on runs of at most this many samples (lines on any run).
-QUAD_MAX_POINTS = 4096
 
 WORLD_KEY = "world_paths"
 
@@ -147,21 +87,21 @@ class SurfaceMesh:
         self.uvs = np.asarray(uvs, dtype=np.float64).reshape(-1, 2)
         self.source = source
         if len(self.faces) == 0:
-            raise InputError(f"{source}: the mesh has no triangles")
+            raise InputError.at(source, "the mesh has no triangles")
         if len(self.uvs) != len(self.positions) or not np.isfinite(self.uvs).all():
-            raise InputError(f"{source}: the mesh needs one finite UV per vertex")
+            raise InputError.at(source, "the mesh needs one finite UV per vertex")
         if not np.isfinite(self.positions).all():
-            raise InputError(f"{source}: the mesh has non-finite vertex positions")
+            raise InputError.at(source, "the mesh has non-finite vertex positions")
         self.tm = trimesh.Trimesh(self.positions, self.faces, process=False, validate=False)
         lo, hi = self.positions.min(0), self.positions.max(0)
         self.diagonal = float(np.linalg.norm(hi - lo)) or 1.0
-        self.rep = _weld(self.positions, self.diagonal * WELD_REL)
+        self.rep = _weld(self.positions, self.diagonal * tol.WORLD_WELD_REL)
         self.chart, self.charts = _charts(self.faces, self.rep, self.uvs)
         self.scale = _face_scale(self.positions, self.faces, self.uvs)
         e = self.positions[self.faces] - self.positions[np.roll(self.faces, -1, axis=1)]
         lengths = np.linalg.norm(e, axis=2).ravel()
         lengths = lengths[lengths > 0]
-        self.step = SAMPLE_STEP_EDGES * (float(np.median(lengths)) if len(lengths) else self.diagonal)
+        self.step = tol.WORLD_SAMPLE_STEP_EDGES * (float(np.median(lengths)) if len(lengths) else self.diagonal)
         self._uv_mesh: trimesh.Trimesh | None = None
 
     @property
@@ -217,8 +157,8 @@ def _charts(faces: np.ndarray, rep: np.ndarray, uvs: np.ndarray) -> tuple[np.nda
     order = np.lexsort((hi, lo))
     lo, hi, owner, uv_lo, uv_hi = lo[order], hi[order], owner[order], uv_lo[order], uv_hi[order]
     same_edge = (lo[1:] == lo[:-1]) & (hi[1:] == hi[:-1])
-    agree = (np.abs(uv_lo[1:] - uv_lo[:-1]).max(1) <= SEAM_UV_EPS) & (
-        np.abs(uv_hi[1:] - uv_hi[:-1]).max(1) <= SEAM_UV_EPS)
+    agree = (np.abs(uv_lo[1:] - uv_lo[:-1]).max(1) <= tol.WORLD_SEAM_UV_EPS) & (
+        np.abs(uv_hi[1:] - uv_hi[:-1]).max(1) <= tol.WORLD_SEAM_UV_EPS)
     join = same_edge & agree
     i, j = owner[:-1][join], owner[1:][join]
     g = coo_matrix((np.ones(len(i)), (i, j)), shape=(m, m))
@@ -279,7 +219,7 @@ def json_schema() -> dict[str, Any]:
 # --- loading -----------------------------------------------------------------------------------------
 
 
-def load_world_scene(path_json: str | Path, mesh: Any, fit_tol: float = FIT_TOL,
+def load_world_scene(path_json: str | Path, mesh: Any, fit_tol: float = tol.WORLD_FIT_TOL,
                      stats: dict | None = None, extend_seams: bool = True) -> LoadedScene:
     """Read a paths.json that may carry ``world_paths``, carry them onto ``mesh``'s UVs, validate.
 
@@ -294,11 +234,11 @@ def load_world_scene(path_json: str | Path, mesh: Any, fit_tol: float = FIT_TOL,
     return parse_world_scene(doc, mesh, source=str(path), fit_tol=fit_tol, stats=stats, extend_seams=extend_seams)
 
 
-def parse_world_scene(doc: Any, mesh: Any, source: str = "<dict>", fit_tol: float = FIT_TOL,
+def parse_world_scene(doc: Any, mesh: Any, source: str = "<dict>", fit_tol: float = tol.WORLD_FIT_TOL,
                       stats: dict | None = None, extend_seams: bool = True) -> LoadedScene:
     """:func:`load_world_scene` for a decoded JSON document."""
     if not isinstance(doc, dict):
-        raise InputError(f"{source}: the document must be a JSON object")
+        raise InputError.at(source, "the document must be a JSON object")
     if not (fit_tol > 0 and math.isfinite(fit_tol)):
         raise InputError(f"fit tolerance must be > 0 (got {fit_tol})")
     world_raw = doc.get(WORLD_KEY, [])
@@ -311,19 +251,19 @@ def parse_world_scene(doc: Any, mesh: Any, source: str = "<dict>", fit_tol: floa
         msg = err["msg"].removeprefix("Value error, ")
         got = err.get("input")
         extra = "" if isinstance(got, dict | list) or got is None else f" (got {got!r})"
-        raise InputError(f"{source}: {format_loc((WORLD_KEY, *err['loc']))}: {msg}{extra}") from None
+        raise InputError.at(f"{source}: {format_loc((WORLD_KEY, *err['loc']))}", f"{msg}{extra}") from None
     for i, wp in enumerate(world):
         if wp.profile not in base.scene.profiles:
-            raise InputError(f"{source}: {WORLD_KEY}[{i}].profile: unknown profile id {wp.profile!r}")
+            raise InputError.at(f"{source}: {WORLD_KEY}[{i}].profile", f"unknown profile id {wp.profile!r}")
         if wp.material is not None and wp.material not in base.scene.materials:
-            raise InputError(f"{source}: {WORLD_KEY}[{i}].material: unknown material id {wp.material!r}")
+            raise InputError.at(f"{source}: {WORLD_KEY}[{i}].material", f"unknown material id {wp.material!r}")
     counts = {"world_paths": len(world), "pieces": 0, "seam_splits": 0, "seam_extensions": 0, "samples": 0}
     if not world:
         if stats is not None:
             stats.update(counts)
         return LoadedScene(scene=base.scene, warnings=base.warnings, source=source)
     if mesh is None:
-        raise InputError(f"{source}: {WORLD_KEY}: world-space paths need the mesh they lie on (--mesh model.obj)")
+        raise InputError.at(source, f"{WORLD_KEY}: world-space paths need the mesh they lie on (--mesh model.obj)")
     surf = as_surface(mesh)
     warnings: list[str] = []
     out_paths = list(rest.get("paths", []))
@@ -372,7 +312,7 @@ class _Piece:
     end_edge: tuple | None = None
 
 
-def convert_path(wp: WorldPath, surf: SurfaceMesh, fit_tol: float = FIT_TOL, where: str = "world path",
+def convert_path(wp: WorldPath, surf: SurfaceMesh, fit_tol: float = tol.WORLD_FIT_TOL, where: str = "world path",
                  index: int = 0, extent: float = 0.0, extend_seams: bool = True) -> Conversion:
     """Carry one world path onto ``surf``'s UV space: a list of v1 path dicts, split at seams.
 
@@ -381,19 +321,19 @@ def convert_path(wp: WorldPath, surf: SurfaceMesh, fit_tol: float = FIT_TOL, whe
     :func:`_seam_extension`) so that the groove covers its chart right up to the seam."""
     name = f"{where} ({wp.id!r})" if wp.id else where
     C, dist, F, _ = surf.project(np.asarray(wp.points3d, dtype=np.float64))
-    limit = OFF_SURFACE_REL * surf.diagonal
+    limit = tol.WORLD_OFF_SURFACE_REL * surf.diagonal
     far = np.nonzero(dist > limit)[0]
     if len(far):
         j = int(far[0])
         raise InputError(
             f"{name}.points3d[{j}]: the point is {dist[j]:.4g} from the surface of {surf.source} "
-            f"(at most {limit:.4g}, {OFF_SURFACE_REL:g} of the mesh's bounding-box diagonal)")
+            f"(at most {limit:.4g}, {tol.WORLD_OFF_SURFACE_REL:g} of the mesh's bounding-box diagonal)")
     # dense samples on the surface between the given points: midpoint subdivision, each new midpoint of
     # two neighbouring surface points projected onto the surface (geodesic-ish: the points projected stay
     # close to the surface, where the closest point is well defined)
     if wp.closed:
         C, F = np.vstack([C, C[:1]]), np.concatenate([F, F[:1]])
-    step = max(surf.step, float(np.linalg.norm(np.diff(C, axis=0), axis=1).sum()) / MAX_SAMPLES)
+    step = max(surf.step, float(np.linalg.norm(np.diff(C, axis=0), axis=1).sum()) / tol.WORLD_MAX_SAMPLES)
     C, F = _subdivide(surf, C, F, step)
     UV = surf.uv_at(C, F)
     conv = Conversion(samples=len(C))
@@ -433,11 +373,11 @@ def convert_path(wp: WorldPath, surf: SurfaceMesh, fit_tol: float = FIT_TOL, whe
     all_scale = np.array([s for pc in pieces for s in pc.scale])
     valid = all_scale[np.isfinite(all_scale)]
     if len(valid) == 0:
-        raise InputError(f"{name}: the mesh's UV mapping is degenerate under the path (zero UV area)")
-    if valid.max() > SCALE_WARN_RATIO * valid.min():
+        raise InputError.at(name, "the mesh's UV mapping is degenerate under the path (zero UV area)")
+    if valid.max() > tol.WORLD_SCALE_WARN_RATIO * valid.min():
         conv.warnings.append(
             f"{name}: the UV scale varies by a factor of {valid.max() / valid.min():.3g} along the path "
-            f"(more than {SCALE_WARN_RATIO:g}); its width and depth are only right on average")
+            f"(more than {tol.WORLD_SCALE_WARN_RATIO:g}); its width and depth are only right on average")
     fallback = float(np.mean(valid))
     # a path that starts, ends or turns exactly on a seam leaves pieces of no length there: dropped
     kept = [(pc, span) for pc, span in zip(pieces, spans, strict=True) if _uv_length(pc.uv) > tol.ZERO_LENGTH]
@@ -517,7 +457,7 @@ def _seam_extension(surf: SurfaceMesh, E: np.ndarray, t: np.ndarray, edge: tuple
     """How far (UV) to carry an open end at ``E`` (outward unit tangent ``t``, half-extent ``r``) past the
     seam ``edge`` (``(uv0, uv1, uv inside, face)``) so that its end — the normal line at the new end —
     clears the seam across the whole width: ``r |tan a|``, ``a`` the angle between the path and the seam's
-    normal, at most ``SEAM_EXTEND_MAX * r``. 0 where the crossing is square, and where the extended
+    normal, at most ``tol.WORLD_SEAM_EXTEND_MAX * r``. 0 where the crossing is square, and where the extended
     footprint would reach UV space of another chart (it must fall on no face, or on faces of the end's own
     chart)."""
     if edge is None or r <= 0:
@@ -534,7 +474,7 @@ def _seam_extension(surf: SurfaceMesh, E: np.ndarray, t: np.ndarray, edge: tuple
     c = float(t @ n_out)
     if c <= 0:
         return 0.0
-    ext = min(r * abs(float(t @ sv)) / max(c, 1e-12), SEAM_EXTEND_MAX * r)
+    ext = min(r * abs(float(t @ sv)) / max(c, 1e-12), tol.WORLD_SEAM_EXTEND_MAX * r)
     if ext <= 1e-3 * r:
         return 0.0
     n = np.array([-t[1], t[0]])
@@ -548,10 +488,11 @@ def _seam_extension(surf: SurfaceMesh, E: np.ndarray, t: np.ndarray, edge: tuple
 
 def _subdivide(surf: SurfaceMesh, C: np.ndarray, F: np.ndarray, step: float) -> tuple[np.ndarray, np.ndarray]:
     """Insert projected midpoints between surface points ``C`` (k, 3) (faces ``F``) until neighbours are at
-    most ``step`` apart (or ``SUBDIVIDE_LEVELS`` rounds have passed, or ``MAX_SAMPLES`` is reached)."""
-    for _ in range(SUBDIVIDE_LEVELS):
+    most ``step`` apart (or ``tol.WORLD_SUBDIVIDE_LEVELS`` rounds have passed, or ``tol.WORLD_MAX_SAMPLES``
+    is reached)."""
+    for _ in range(tol.WORLD_SUBDIVIDE_LEVELS):
         need = np.nonzero(np.linalg.norm(np.diff(C, axis=0), axis=1) > step)[0]
-        if len(need) == 0 or len(C) + len(need) > MAX_SAMPLES:
+        if len(need) == 0 or len(C) + len(need) > tol.WORLD_MAX_SAMPLES:
             break
         mc, _, mf, _ = surf.project(0.5 * (C[need] + C[need + 1]))
         C = np.insert(C, need + 1, mc, axis=0)
@@ -584,7 +525,7 @@ def _relation(surf: SurfaceMesh, fa: np.ndarray, fb: np.ndarray) -> np.ndarray:
     UVs differ), 2 unknown (no shared vertex, or a seam through a shared vertex only)."""
     va, vb = surf.faces[fa], surf.faces[fb]
     shared = surf.rep[va][:, :, None] == surf.rep[vb][:, None, :]  # (k, 3, 3)
-    uv_eq = np.abs(surf.uvs[va][:, :, None, :] - surf.uvs[vb][:, None, :, :]).max(-1) <= SEAM_UV_EPS
+    uv_eq = np.abs(surf.uvs[va][:, :, None, :] - surf.uvs[vb][:, None, :, :]).max(-1) <= tol.WORLD_SEAM_UV_EPS
     n_shared = shared.any(2).sum(1)
     agree = np.all(~shared | uv_eq, axis=(1, 2))
     out = np.full(len(fa), 2, dtype=np.int64)
@@ -609,7 +550,7 @@ def _locate_crossings(surf: SurfaceMesh, C: np.ndarray, F: np.ndarray) -> dict[i
             ya, yb, fa, fb, st, depth = stack.pop()
             if st == 0:
                 continue
-            if st == 1 or depth >= SEAM_BISECT_STEPS:
+            if st == 1 or depth >= tol.WORLD_SEAM_BISECT_STEPS:
                 q, uv_a, uv_b, edge_a, edge_b = _seam_point(surf, ya, yb, fa, fb)
                 found.append((q, uv_a, uv_b, fa, fb, edge_a, edge_b))
                 continue
@@ -700,7 +641,7 @@ def _curve_length(start: list[float], segments: list[dict]) -> float:
 # --- refitting: lines and quadratics within a tolerance -----------------------------------------------
 
 
-def fit_polyline(pts: np.ndarray, tol_uv: float = FIT_TOL) -> list[dict]:
+def fit_polyline(pts: np.ndarray, tol_uv: float = tol.WORLD_FIT_TOL) -> list[dict]:
     """Lines and quadratic Béziers (v1 segment dicts) that follow the polyline ``pts`` (N, 2) within
     ``tol_uv`` both ways. Greedy: each segment is the longest run of points (exponential then binary
     search) that one line, or one least-squares quadratic with the run's ends fixed, still fits."""
@@ -755,7 +696,7 @@ def _line(to: np.ndarray) -> dict:
 def _try_fit(P: np.ndarray, tol_uv: float) -> dict | None:
     if _dist_to_segments(P[1:-1], P[[0, -1]]).max(initial=0.0) <= tol_uv:
         return _line(P[-1])
-    if len(P) < 3 or len(P) > QUAD_MAX_POINTS:
+    if len(P) < 3 or len(P) > tol.WORLD_QUAD_MAX_POINTS:
         return None
     c = _fit_quad(P)
     if c is None:

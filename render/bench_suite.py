@@ -1,6 +1,6 @@
 """``path-detail bench``: what accuracy costs in time and memory, against relief mapping (paper §6).
 
-Intended CLI (``cli/bench_cmd.py``)::
+From the command line (``cli/bench_cmd.py``)::
 
     path-detail bench                                  # the bundled scenes on samples/plane.obj
     path-detail bench samples/bricks.paths.json --quick -o bench-out/
@@ -41,6 +41,9 @@ from pathlib import Path
 
 import numpy as np
 
+from path_detail.encode.errors import InputError
+from path_detail.encode.tolerances import BENCH_VIEWS, DEFAULT_FOV, DEFAULT_LIGHT, REFERENCE_SAMPLES
+
 from .camera import orbit_camera
 from .compare import MethodSet, MethodSpec, flip_error, psnr
 from .context import get_context, gl_renderer
@@ -51,7 +54,7 @@ from .renderer import Renderer, RenderOptions
 
 SAMPLES = Path(__file__).resolve().parents[1] / "samples"
 DEFAULT_SCENES = ("bricks.paths.json", "crossing.paths.json", "curve.paths.json", "letters.paths.json")
-LIGHT = (60.0, 50.0)
+LIGHT = DEFAULT_LIGHT
 
 #: the paper's speed-up of its shader over the exact CPU method of its reference [17] (section 6, Figure 13)
 PAPER_CPU_SPEEDUP = 1500.0
@@ -67,22 +70,16 @@ PAPER_TABLE1 = [
 ]
 
 
-class InputError(ValueError):
-    """A scene the bench cannot use (one line)."""
-
-
 @dataclass
 class BenchConfig:
     """What to run. Views are ``name → (azimuth, elevation, distance in bounding radii)``."""
 
     preset: str = "full"
     size: int = 512
-    views: dict[str, tuple[float, float, float]] = field(default_factory=lambda: {
-        "close": (20.0, 55.0, 0.55), "middle": (30.0, 40.0, 1.5), "far": (30.0, 35.0, 5.0),
-        "grazing": (30.0, 8.0, 1.5)})
+    views: dict[str, tuple[float, float, float]] = field(default_factory=lambda: dict(BENCH_VIEWS))
     resolutions: tuple[int, ...] = (256, 512, 1024, 2048)
     samples: tuple[int, ...] = (2, 4, 16)
-    reference_samples: int = 64
+    reference_samples: int = REFERENCE_SAMPLES
     frames: int = 5
     warmup: int = 1
     map_supersample: int | None = None  # None: 4 up to 1024², 2 above
@@ -228,7 +225,7 @@ def run_bench(scenes: list[str | Path], cfg: BenchConfig, out_dir: str | Path,
             entry.setdefault("map_supersample", {})[str(r)] = m.supersample
         for view_name, view in cfg.views.items():
             tick(f"{sc.name}: {view_name} view")
-            cam = orbit_camera(sc.mesh.centre, sc.mesh.radius, view, 35.0, size)
+            cam = orbit_camera(sc.mesh.centre, sc.mesh.radius, view, DEFAULT_FOV, size)
             ref = methods.reference(cam, LIGHT, cfg.reference_samples)
             done = []
             for spec in specs:
@@ -317,7 +314,7 @@ def _variants(sc: Scene, detail, cfg: BenchConfig) -> dict:
     """Specialized against generic shader variant at the middle (or first) view."""
     view = cfg.views.get("middle", next(iter(cfg.views.values())))
     size = (cfg.size, cfg.size)
-    cam = orbit_camera(sc.mesh.centre, sc.mesh.radius, view, 35.0, size)
+    cam = orbit_camera(sc.mesh.centre, sc.mesh.radius, view, DEFAULT_FOV, size)
     row = {"scene": sc.name}
     for generic in (False, True):
         r = Renderer(sc.mesh, size, detail, RenderOptions(generic=generic))
@@ -349,7 +346,7 @@ def _cpu_reference(sc: Scene, detail, cfg: BenchConfig) -> list[dict]:
     rows = []
     try:
         for view_name, view in cfg.views.items():
-            cam = orbit_camera(sc.mesh.centre, sc.mesh.radius, view, 35.0, size)
+            cam = orbit_camera(sc.mesh.centre, sc.mesh.radius, view, DEFAULT_FOV, size)
             t0 = time.perf_counter()
             ref = reference(solid, cam)
             cpu_s = time.perf_counter() - t0
@@ -379,7 +376,7 @@ def _grid_sweep(sc: Scene, cfg: BenchConfig) -> list[dict]:
         detail = as_detail(res.encoded, f"{sc.name}@{g}")
         r = Renderer(sc.mesh, size, detail)
         for el in cfg.grid_elevations:
-            cam = orbit_camera(sc.mesh.centre, sc.mesh.radius, (30.0, el, 1.5), 35.0, size)
+            cam = orbit_camera(sc.mesh.centre, sc.mesh.radius, (30.0, el, 1.5), DEFAULT_FOV, size)
             ms = r.time(cam, LIGHT, frames=cfg.frames, warmup=cfg.warmup).ms_per_frame
             rows.append({"grid": g, "elevation": el, "ms": ms, "bytes": int(res.encoded.nbytes),
                          "encode_seconds": enc_s, "max_list": int(detail.number("max_list", 1))})

@@ -21,6 +21,8 @@ from pathlib import Path
 import moderngl
 import numpy as np
 
+from path_detail.encode.tolerances import DEFAULT_FOV, DEFAULT_LIGHT
+
 from .camera import orbit_camera
 from .context import get_context, gl_renderer
 from .detail import Detail, as_detail, find_sidecar, load_detail
@@ -112,8 +114,8 @@ class Row:
 def bench_scene(name: str, mesh: MeshData, detail: Detail, size: int, frames: int, warmup: int,
                 view: tuple[float, float, float] = (30.0, 45.0, 2.2)) -> Row:
     ctx = get_context()
-    cam = orbit_camera(mesh.centre, mesh.radius, view, 35.0, (size, size))
-    light = (60.0, 50.0)
+    cam = orbit_camera(mesh.centre, mesh.radius, view, DEFAULT_FOV, (size, size))
+    light = DEFAULT_LIGHT
     out = {}
     defines = {}
     for generic in (False, True):

@@ -15,13 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-DEFAULT_VIEW = (30.0, 35.0, 2.5)
-DEFAULT_LIGHT = (60.0, 50.0)
-DEFAULT_FOV = 35.0
-
-
-class InputError(ValueError):
-    """A malformed camera / light option (one line)."""
+from path_detail.encode.errors import InputError
+from path_detail.encode.tolerances import DEFAULT_FOV, DEFAULT_LIGHT, DEFAULT_VIEW
 
 
 def direction(azimuth: float, elevation: float) -> np.ndarray:
@@ -49,9 +44,9 @@ def parse_view(text: str | None) -> tuple[float, float, float]:
     az, el = values[0], values[1]
     dist = values[2] if len(values) == 3 else DEFAULT_VIEW[2]
     if not -90.0 <= el <= 90.0:
-        raise InputError(f"--view {text!r}: elevation must be within [-90, 90] degrees")
+        raise InputError(f"--view {text!r}: elevation must be within [-90, 90] degrees", location="--view")
     if dist <= 0.0:
-        raise InputError(f"--view {text!r}: distance must be > 0 (multiples of the bounding radius)")
+        raise InputError(f"--view {text!r}: distance must be > 0 (multiples of the bounding radius)", location="--view")
     return az, el, dist
 
 
@@ -61,7 +56,7 @@ def parse_light(text: str | None) -> tuple[float, float]:
         return DEFAULT_LIGHT
     az, el = _floats(text, "--light", (2,))
     if not -90.0 <= el <= 90.0:
-        raise InputError(f"--light {text!r}: elevation must be within [-90, 90] degrees")
+        raise InputError(f"--light {text!r}: elevation must be within [-90, 90] degrees", location="--light")
     return az, el
 
 
@@ -75,7 +70,7 @@ def parse_size(text: str) -> tuple[int, int]:
     if len(dims) == 1:
         dims = dims * 2
     if len(dims) != 2 or not all(1 <= d <= 16384 for d in dims):
-        raise InputError(f"--size {text!r}: expected WxH with 1 <= W, H <= 16384")
+        raise InputError(f"--size {text!r}: expected WxH with 1 <= W, H <= 16384", location="--size")
     return dims[0], dims[1]
 
 
@@ -152,7 +147,7 @@ def orbit_camera(
 ) -> Camera:
     """Camera at ``view = (az, el, dist)`` around ``centre``, ``dist`` in bounding radii."""
     if not 1.0 <= fov <= 170.0:
-        raise InputError(f"--fov {fov}: must be within [1, 170] degrees")
+        raise InputError(f"--fov {fov}: must be within [1, 170] degrees", location="--fov")
     az, el, dist = view
     distance = dist * radius
     eye = np.asarray(centre, dtype=np.float64) + distance * direction(az, el)

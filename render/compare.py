@@ -1,6 +1,6 @@
 """Side-by-side comparisons of the path shader with its baselines, labelled with time, memory and error.
 
-Intended CLI (for ``cli/render_cmd.py``)::
+From the command line (``cli/render_cmd.py``)::
 
     path-detail render samples/plane.obj --compare relief,geometry -o cmp.png
     path-detail render samples/plane.obj --compare ss4,relief1024,relief1024-fsaa --view 30,20,1.2
@@ -28,6 +28,9 @@ from pathlib import Path
 
 import numpy as np
 
+from path_detail.encode.errors import GeometryUnavailable, InputError
+from path_detail.encode.tolerances import DEFAULT_AA_SAMPLES, REFERENCE_SAMPLES
+
 from .camera import Camera
 from .image import linear_to_srgb
 from .mesh import MeshData
@@ -36,13 +39,8 @@ from .renderer import Renderer, RenderOptions
 
 DEFAULT_RELIEF = 512
 DEFAULT_GEOMETRY = 256
-REFERENCE_SAMPLES = 64
 
 _METHOD = re.compile(r"^(path|aa|ss(\d+)|relief(\d+)?(-fsaa)?|geometry(\d+)?)$")
-
-
-class InputError(ValueError):
-    """A bad method name (one line)."""
 
 
 @dataclass(frozen=True)
@@ -61,7 +59,7 @@ class MethodSpec:
     def name(self) -> str:
         if self.kind == "path":
             if self.aa:
-                return "path --aa" if self.samples in (1, 4) else f"path --aa --samples {self.samples}"
+                return "path --aa" if self.samples in (1, DEFAULT_AA_SAMPLES) else f"path --aa --samples {self.samples}"
             return "path (1 spp)" if self.samples == 1 else f"path {self.samples} spp"
         if self.kind == "relief":
             return f"relief {self.resolution}²" + (" 4x FSAA" if self.fsaa else "")
@@ -81,16 +79,16 @@ def parse_method(text: str) -> MethodSpec:
     if m.group(2):
         n = int(m.group(2))
         if not 1 <= n <= 1024:
-            raise InputError(f"{text}: samples must be 1-1024")
+            raise InputError.at(text, "samples must be 1-1024")
         return MethodSpec("path", samples=n)
     if word.startswith("relief"):
         r = int(m.group(3) or DEFAULT_RELIEF)
         if not 2 <= r <= 8192:
-            raise InputError(f"{text}: relief resolution must be 2-8192")
+            raise InputError.at(text, "relief resolution must be 2-8192")
         return MethodSpec("relief", resolution=r, fsaa=bool(m.group(4)))
     d = int(m.group(5) or DEFAULT_GEOMETRY)
     if not 2 <= d <= 4096:
-        raise InputError(f"{text}: geometry density must be 2-4096")
+        raise InputError.at(text, "geometry density must be 2-4096")
     return MethodSpec("geometry", resolution=d)
 
 
@@ -138,7 +136,7 @@ class MethodSet:
     def detail_bytes(self) -> int:
         return int(self.detail.grid.nbytes + self.detail.data.nbytes) if self.detail is not None else 0
 
-    def path_renderer(self, aa: bool = False, aa_samples: int = 4) -> Renderer:
+    def path_renderer(self, aa: bool = False, aa_samples: int = DEFAULT_AA_SAMPLES) -> Renderer:
         key = (aa, aa_samples if aa else 0)
         if key not in self._path:
             opts = RenderOptions(shadows=self.shadows, generic=self.generic, aa=aa, aa_samples=aa_samples)
@@ -173,7 +171,7 @@ class MethodSet:
         if spec.kind == "path":
             # --aa: one draw, its supersamples in the shader; else `samples` stratified draws
             passes = 1 if spec.aa else spec.samples
-            r = self.path_renderer(spec.aa, spec.samples if spec.aa and spec.samples > 1 else 4)
+            r = self.path_renderer(spec.aa, spec.samples if spec.aa and spec.samples > 1 else DEFAULT_AA_SAMPLES)
             color = r.render(camera, light, samples=passes).color[..., :3].copy()
             ms = r.time(camera, light, frames=frames, warmup=warmup,
                         samples_per_pixel=passes).ms_per_frame if frames > 0 else None
@@ -243,8 +241,6 @@ def compare(methods: MethodSet, specs: list[MethodSpec | str], camera: Camera, l
     A method that cannot run here (``geometry`` beyond its triangle budget) is listed in
     :attr:`Comparison.skipped` with its reason instead of failing the comparison.
     """
-    from .geometry_baseline import GeometryUnavailable
-
     ref = methods.reference(camera, light, reference_samples)
     out, skipped = [], []
     for s in specs:

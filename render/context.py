@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import moderngl
 
+from path_detail.encode.errors import ContextError
+
 #: the OpenGL version the shaders need (``#version 430 core``: SSBO-free, but 4.3 gives us explicit
 #: uniform locations, ``textureSize`` on float textures and large fragment loops without surprises).
 REQUIRED_GL = 430
@@ -17,10 +19,6 @@ INSTALL_HINT = (
 )
 
 _CONTEXT: moderngl.Context | None = None
-
-
-class ContextError(ValueError):
-    """No usable OpenGL context: the message is one line and says what to install."""
 
 
 def create_context(require: int = REQUIRED_GL) -> moderngl.Context:

@@ -24,6 +24,8 @@ from dataclasses import dataclass
 import moderngl
 import numpy as np
 
+from path_detail.encode.errors import GeometryUnavailable
+
 from .camera import Camera, direction, look_at
 from .context import get_context, gl_renderer
 from .mesh import Material, MeshData
@@ -41,10 +43,6 @@ SHADOW_MAP_MIN, SHADOW_MAP_MAX = 1024, 4096
 SHADOW_NORMAL_OFFSET = 1.5
 #: depth pass polygon offset (slope factor, units)
 SHADOW_POLYGON_OFFSET = (1.5, 2.0)
-
-
-class GeometryUnavailable(RuntimeError):
-    """The baseline cannot be built at this density here (one line)."""
 
 
 @dataclass

@@ -24,8 +24,8 @@ from pathlib import Path
 import numpy as np
 import trimesh
 
+from path_detail.encode.errors import InputError as PathsInputError
 from path_detail.encode.meshfile import file_uv, read_trimesh, xatlas_uv
-from path_detail.encode.paths import InputError as PathsInputError
 
 # bad mesh files raise the same one-line error as the encoder's inputs (exit 2 from the CLI)
 InputError = PathsInputError

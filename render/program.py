@@ -25,6 +25,8 @@ from pathlib import Path
 
 import moderngl
 
+from path_detail.encode.errors import ShaderError
+
 SHADER_DIR = Path(__file__).parent / "shaders"
 MAX_INCLUDE_DEPTH = 8
 
@@ -32,10 +34,6 @@ _INCLUDE = re.compile(r'^\s*#\s*include\s+"([^"]+)"\s*$')
 _VERSION = re.compile(r"^\s*#\s*version\b")
 _DECLARED = re.compile(r"^\s*#\s*ifndef\s+([A-Za-z_][A-Za-z0-9_]*)\s*$")
 _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
-
-
-class ShaderError(RuntimeError):
-    """A shader failed to assemble, compile or link (the message names files and lines)."""
 
 
 @dataclass(frozen=True)

@@ -1,6 +1,6 @@
 """Turntables: an orbit of N frames around the model, written as a video, a GIF or a PNG sequence.
 
-Intended CLI (for ``cli/render_cmd.py``)::
+From the command line (``cli/render_cmd.py``)::
 
     path-detail render samples/plane.obj --turntable 36 --elevation 30 -o spin.mp4
     path-detail render samples/plane.obj --turntable 24 -o spin.gif --compare relief
@@ -26,16 +26,15 @@ from pathlib import Path
 
 import numpy as np
 
+from path_detail.encode.errors import InputError
+from path_detail.encode.tolerances import DEFAULT_FOV, DEFAULT_LIGHT, DEFAULT_VIEW
+
 from .camera import orbit_camera
 from .compare import MethodSet, MethodSpec, figure_over, parse_method, write_srgb8
 from .image import linear_to_srgb
 
 VIDEO_SUFFIXES = (".mp4", ".mov", ".mkv")
 GIF_SUFFIXES = (".gif",)
-
-
-class InputError(ValueError):
-    """A bad turntable option (one line)."""
 
 
 def output_kind(path: str | Path) -> str:
@@ -48,7 +47,7 @@ def output_kind(path: str | Path) -> str:
         return "video"
     if suffix in GIF_SUFFIXES:
         return "gif"
-    raise InputError(f"-o {path}: a turntable is .mp4/.mov/.mkv, .gif, or a folder for PNG frames")
+    raise InputError(f"-o {path}: a turntable is .mp4/.mov/.mkv, .gif, or a folder for PNG frames", location="-o")
 
 
 @dataclass
@@ -125,8 +124,8 @@ class _Writer:
 
 
 def turntable(methods: MethodSet, output: str | Path, frames: int = 36, elevation: float = 30.0,
-              distance: float = 2.5, start_azimuth: float = 0.0, fov: float = 35.0,
-              light: tuple[float, float] = (60.0, 50.0), light_follows: bool = False,
+              distance: float = DEFAULT_VIEW[2], start_azimuth: float = 0.0, fov: float = DEFAULT_FOV,
+              light: tuple[float, float] = DEFAULT_LIGHT, light_follows: bool = False,
               compare: list[MethodSpec | str] | None = None, fps: int = 24, show_progress: bool = True,
               format_path: str | Path | None = None, primary: MethodSpec | None = None) -> TurntableInfo:
     """Render an orbit of ``frames`` views at ``elevation`` (degrees) and ``distance`` (bounding radii).
@@ -139,14 +138,14 @@ def turntable(methods: MethodSet, output: str | Path, frames: int = 36, elevatio
     frames and ms/frame.
     """
     if frames < 1:
-        raise InputError(f"--turntable {frames}: need at least one frame")
+        raise InputError(f"--turntable {frames}: need at least one frame", location="--turntable")
     kind = output_kind(output)
     specs = [primary or MethodSpec("path")] + [parse_method(s) if isinstance(s, str) else s for s in (compare or [])]
     mesh = methods.mesh
     size = methods.size
     dest = Path(format_path or output)
     if kind == "frames" and dest.exists() and not dest.is_dir():
-        raise InputError(f"-o {output}: exists and is not a folder")
+        raise InputError(f"-o {output}: exists and is not a folder", location="-o")
     writer = _Writer(dest, kind, fps)
     times: dict[str, list[float]] = {s.name: [] for s in specs}
     progress = None

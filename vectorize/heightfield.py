@@ -30,6 +30,8 @@ import OpenImageIO as oiio
 from skimage.filters import apply_hysteresis_threshold
 from skimage.morphology import remove_small_holes, remove_small_objects
 
+from path_detail.encode.errors import InputError
+
 #: default height of a full-range value (0 -> 1) in texture units: 5 % of the tile. With mid-level 0.5 the
 #: deepest groove an image can hold is 0.025 tile deep (25 px on a 1024² map).
 DEFAULT_SCALE = 0.05
@@ -42,10 +44,6 @@ LOW_FRACTION = 0.1
 HIGH_FRACTION = 0.2
 #: Rec. 709 luminance weights.
 LUMA = (0.2126, 0.7152, 0.0722)
-
-
-class InputError(ValueError):
-    """Bad input image: one line naming the file."""
 
 
 @dataclass

@@ -11,6 +11,7 @@ import typer
 from typer.testing import CliRunner
 
 from path_detail.cli import encode_cmd
+from path_detail.encode import tolerances
 from path_detail.encode import worldpaths as W
 from path_detail.encode.paths import InputError, Line, Quad
 from path_detail.encode.solid import Solid
@@ -336,7 +337,7 @@ def test_loop_over_an_xatlas_atlas_meets_itself_at_every_seam():
         for mine, theirs in ((p.start, e.start), (p.segments[-1].to, e.segments[-1].to)):
             if np.allclose(mine, theirs):
                 continue
-            assert np.linalg.norm(np.subtract(mine, theirs)) <= W.SEAM_EXTEND_MAX * 0.5 * e.width * 1.001
+            assert np.linalg.norm(np.subtract(mine, theirs)) <= tolerances.WORLD_SEAM_EXTEND_MAX * 0.5 * e.width * 1.001
 
 
 def test_oblique_seam_crossing_leaves_no_wedge(cylinder):
