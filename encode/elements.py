@@ -17,9 +17,9 @@ from scipy.spatial import cKDTree
 from . import tolerances as tol
 from .paths import Line, Profile, Scene
 
-# relation kinds and sides, as stored in the element flags (docs/format.md)
-NONE, CORNER, TJUNCTION, CAP = 0, 1, 2, 3
-SIDE_NONE, SIDE_LEFT, SIDE_RIGHT, SIDE_BOTH = 0, 1, 2, 3
+# relation kinds and sides, as stored in the element flags (docs/format.md; values in encode/tolerances.py)
+NONE, CORNER, TJUNCTION, CAP = tol.REL_NONE, tol.REL_CORNER, tol.REL_TJUNCTION, tol.REL_CAP
+SIDE_NONE, SIDE_LEFT, SIDE_RIGHT, SIDE_BOTH = tol.SIDE_NONE, tol.SIDE_LEFT, tol.SIDE_RIGHT, tol.SIDE_BOTH
 KIND_NAMES = {NONE: "none", CORNER: "corner", TJUNCTION: "intersected-end", CAP: "cap"}
 SIDE_NAMES = {SIDE_NONE: "none", SIDE_LEFT: "left", SIDE_RIGHT: "right", SIDE_BOTH: "both"}
 
@@ -228,7 +228,8 @@ def _arc_lengths(p: np.ndarray, quad: np.ndarray) -> np.ndarray:
 
 
 def _end_tangents(els: Elements, e: np.ndarray, end: np.ndarray) -> np.ndarray:
-    """``_end_tangent(els, e[i], end[i])``."""
+    """Unit tangents ``(k, 2)`` of elements ``e`` at their start (``end`` 0) or end (1), in the direction of
+    travel."""
     out = _line_dirs(els.p[e])
     q = els.quad[e]
     if q.any():
@@ -409,15 +410,6 @@ def _update_bounds(els: Elements) -> None:
     els.min_h = lo[els.profile] * scale
 
 
-def _end_tangent(els: Elements, e: int, end: int) -> np.ndarray:
-    """Unit tangent of element ``e`` at its start (end=0) or end (end=1), in the direction of travel."""
-    p = els.p[e]
-    if not els.quad[e]:
-        d = p[2] - p[0]
-        return d / np.hypot(*d)
-    return bezier_tangent(p, float(end))
-
-
 def _cross(a: np.ndarray, b: np.ndarray) -> float:
     return float(a[0] * b[1] - a[1] * b[0])
 
@@ -547,13 +539,9 @@ class _CentrelineIndex:
         self.tree = cKDTree(np.where(q, bez, lin))
         self.max_reach = float(tol.T_JUNCTION_FRACTION * els.extent.max()) + self.spacing
 
-    def near(self, x: np.ndarray) -> np.ndarray:
-        if self.tree is None:
-            return np.zeros(0, dtype=np.int64)
-        return np.unique(self.owner[self.tree.query_ball_point(x, self.max_reach)])
-
     def near_many(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """``near`` of every row of ``x`` (m, 2): ``(row, element)`` pairs sorted by row then element."""
+        """The elements whose centreline passes within ``max_reach`` of each row of ``x`` (m, 2): ``(row, element)``
+        pairs sorted by row then element."""
         if self.tree is None or len(x) == 0:
             return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
         found = self.tree.query_ball_point(x, self.max_reach)
@@ -566,31 +554,12 @@ class _CentrelineIndex:
         return key // n, key % n
 
 
-def _through_element(
-    els: Elements, index: _CentrelineIndex, e: int, x: np.ndarray, free: set[tuple[int, int]]
-) -> tuple[int, float] | None:
-    """The element a path end ``x`` lies on (a T junction), if any."""
-    best: tuple[float, int, float] | None = None
-    for b in index.near(x):
-        b = int(b)
-        if b == e or _adjacent(els, e, b):
-            continue
-        t, dist = closest_on_element(els.p[b], bool(els.quad[b]), x)
-        limit = tol.T_JUNCTION_FRACTION * els.extent[b]
-        if dist > limit:
-            continue
-        if (t <= 0.0 and (b, 0) in free) or (t >= 1.0 and (b, 1) in free):
-            continue  # the end meets another path's free end: not a through element
-        score = dist / max(limit, 1e-300)
-        if best is None or score < best[0]:
-            best = (score, b, dist)
-    return None if best is None else (best[1], best[2])
-
-
 def _through_elements(
     els: Elements, index: _CentrelineIndex, ends: list[tuple[int, int, int]]
 ) -> list[tuple[int, float] | None]:
-    """``_through_element`` of every ``(path, element, end)`` of ``ends`` (the free ends), at once."""
+    """For every ``(path, element, end)`` of ``ends`` (the free ends): the element that end lies on (a T
+    junction: within ``T_JUNCTION_FRACTION`` of its half-width, not a neighbour on its own path, not at another
+    free end) and the distance to it, or None."""
     out: list[tuple[int, float] | None] = [None] * len(ends)
     if not ends:
         return out
@@ -620,10 +589,6 @@ def _through_elements(
     for r, bb, d in zip(row[first].tolist(), b[first].tolist(), dist[first].tolist(), strict=True):
         out[r] = (bb, d)
     return out
-
-
-def _adjacent(els: Elements, a: int, b: int) -> bool:
-    return els.path[a] == els.path[b] and abs(int(els.seg[a]) - int(els.seg[b])) <= 1
 
 
 def _append_caps(els: Elements, rows: list[tuple[np.ndarray, int, int]]) -> list[int]:

@@ -1,6 +1,6 @@
 """Relief mapping, the baseline the paper measures itself against (Policarpo et al. [3]).
 
-Intended CLI (wired by ``cli/render_cmd.py``)::
+From the command line (``cli/render_cmd.py``, ``cli/bench_cmd.py``)::
 
     path-detail render samples/plane.obj --compare relief            # see render/compare.py
     path-detail bench samples/bricks.paths.json --quick               # see render/bench_suite.py
