@@ -129,7 +129,7 @@ def render(
     aa_samples = samples or DEFAULT_AA_SAMPLES
     passes = 1 if aa else (samples or 1)
     options = RenderOptions(shadows=not no_shadows, generic=generic, aa=aa, aa_samples=aa_samples,
-                            curved=False if flat else None)
+                            curved=False if flat else None, aovs=bool(aovs))  # the colour alone unless asked
     with Timer() as t_context:
         ctx = get_context()
     with Timer() as t_compile:

@@ -367,6 +367,7 @@ def pack(scene: Scene, els: Elements, lists: CellLists, nu: int, nv: int) -> Pac
         "has_special": int(special_cells > 0),
         "has_protrusion": int(h_top > 0),
         "has_perturbation": int(bool(els.perturbations)),
+        "has_curved_perturbation": int(any(p["kind"] == "sine" for p in els.perturbations)),
         "has_crossing": int(crossing_n > 0),
         "has_non_height_field": int(any(f & 2 for f in prof_flags)),
         "max_list": max_list,

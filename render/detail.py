@@ -19,18 +19,18 @@ from typing import Any
 import moderngl
 import numpy as np
 
+from path_detail.encode.errors import InputError  # detail that cannot be used (one line naming the file)
+
 from .mesh import Material
 
 #: capability flags read from the EXR metadata (``pathdetail:<name>``), all default 0
 FLAGS = ("has_quadratic", "has_multi", "has_special", "has_protrusion", "has_perturbation",
-         "has_crossing", "has_non_height_field")
+         "has_curved_perturbation", "has_crossing", "has_non_height_field")
 #: sizes of the generic (all-on) variant: at least these, more if the scene needs more
 GENERIC_MAX_HITS = 16
 GENERIC_MAX_LIST = 16
 
 
-class InputError(ValueError):
-    """Detail that cannot be used (one line naming the file)."""
 
 
 @dataclass
@@ -113,7 +113,7 @@ def variant_defines(
         max_hits = max(2, int(detail.number("max_hits", detail.scene_texel[2])))
         max_list = max(1, int(detail.number("max_list", 1)))
         if generic:
-            defines.update(HAS_QUADRATIC=1, HAS_CSG=1, HAS_PROTRUSION=1, HAS_PERTURBATION=1,
+            defines.update(HAS_QUADRATIC=1, HAS_CSG=1, HAS_PROTRUSION=1, HAS_PERTURBATION=1, HAS_CURVED_PERTURBATION=1,
                            CONFIG_MAX_HITS=max(max_hits, GENERIC_MAX_HITS),
                            CONFIG_MAX_LIST=max(max_list, GENERIC_MAX_LIST))
         else:
@@ -123,6 +123,7 @@ def variant_defines(
                 HAS_CSG=int(csg),
                 HAS_PROTRUSION=int(detail.flag("has_protrusion") or detail.scene_texel[0] > 0),
                 HAS_PERTURBATION=int(detail.flag("has_perturbation")),
+                HAS_CURVED_PERTURBATION=int(detail.flag("has_curved_perturbation")),
                 CONFIG_MAX_HITS=max_hits,
                 CONFIG_MAX_LIST=max_list,
             )

@@ -20,6 +20,9 @@
 #ifndef HAS_PERTURBATION
 #define HAS_PERTURBATION 1    // some path has a perturbation
 #endif
+#ifndef HAS_CURVED_PERTURBATION
+#define HAS_CURVED_PERTURBATION 1 // some perturbation bends along its path (a sine): probe perturbed hits
+#endif
 #ifndef VARIANT_AA
 #define VARIANT_AA 0          // approximate antialiasing (section 5.7)
 #endif

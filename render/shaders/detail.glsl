@@ -33,15 +33,18 @@ bool cell_needs_refine(vec4 cell) {
     return false;
 }
 
-#if HAS_PERTURBATION
-// whether a cell lists a perturbed element
-bool cell_has_perturbation(vec4 cell) {
+#if HAS_PERTURBATION && HAS_CURVED_PERTURBATION
+// whether a cell lists an element whose perturbation bends along its length (a sine): the locally
+// straight model, with sigma constant, is right to first order, so a taper (and a sampled perturbation,
+// linear between its samples) settles on the true hit; a sine's curvature needs the probing below
+bool cell_has_curved_perturbation(vec4 cell) {
     int k = int(cell.r);
     int count = min(int(cell.g), CONFIG_MAX_LIST);
     for (int i = 0; i < count; ++i) {
         int flags = int(data_texel(k).r);
-        if ((flags >> 12) != 0) return true;
-        k += (flags & 1) != 0 ? 3 : 2;
+        int pert = (flags >> 12) & 4095;  // as load_element
+        if (pert > 0 && int(data_texel(u_sections.z + pert - 1).x) == 2) return true;
+        k += record_length(k);
     }
     return false;
 }
@@ -93,12 +96,12 @@ float eval_cell(vec4 cell, Ray r, float ta, float tb, vec2 xref, out vec4 info, 
     return first_entry(ta, info);
 }
 
-#if HAS_PERTURBATION
+#if HAS_PERTURBATION && HAS_CURVED_PERTURBATION
 // a perturbed element's hit: samples of the ray before it checked for solid, uniform then closing in
 // geometrically, and bisection steps
-const int PERTURBED_SAMPLES = 8;
-const int PERTURBED_APPROACH = 10;
-const int PERTURBED_BISECT = 16;
+const int PERTURBED_SAMPLES = 2;
+const int PERTURBED_APPROACH = 4;
+const int PERTURBED_BISECT = 10;
 
 // Whether the point of ray r at t is solid, with every frame taken at that point: exact where the
 // local straight model of a perturbed element (right only where its frames are taken) is not.
@@ -272,8 +275,8 @@ float cell_first_hit(vec4 c, Ray r, float t_in, float t_out, vec3 dir, inout vec
         pieces = clamp(int(ceil(len * float(per_cell))), 1, 2 * per_cell);
     }
 #endif
-#if HAS_PERTURBATION
-    bool perturbed = pieces > 0 && cell_has_perturbation(c);
+#if HAS_PERTURBATION && HAS_CURVED_PERTURBATION
+    bool perturbed = pieces > 0 && cell_has_curved_perturbation(c);
 #endif
     for (int pc = 0; pc < pieces && t_hit >= BIG; ++pc) {
         float pa = mix(ba, bb, float(pc) / float(pieces));
@@ -306,7 +309,7 @@ float cell_first_hit(vec4 c, Ray r, float t_in, float t_out, vec3 dir, inout vec
             if (settled) break;
         }
 #endif
-#if HAS_PERTURBATION
+#if HAS_PERTURBATION && HAS_CURVED_PERTURBATION
         if (perturbed) t_hit = perturbed_entry(c, r, pa, pb, t_hit, info);
 #endif
     }
@@ -434,12 +437,21 @@ SurfaceFrame surface_frame(vec2 uv, vec3 p, vec3 t, vec3 b, vec3 n, vec3 view, v
     return sf;
 }
 
+// Nothing rises above h_top: a point at h_top sees the light (when its facet faces it, which shading
+// decides) wherever the surface does not bend up towards the light ray (flat or convex along it: the
+// ray's height above the surface only grows), so its light ray need not be traced — the base plane of
+// a scene without protrusions, the tops of letters.
+bool top_sees_light(SurfaceFrame sf, vec3 pos) {
+    return sf.kappa_l >= 0.0 && pos.z >= u_h_top - 1e-7;
+}
+
 // Section 5.6: re-project the visible point pos (u, v, h) with facet info onto the object surface along
 // the light and trace it again; shadowed (0) where the light reaches a different facet first: the same
 // element's facet (same record, same facet normal) or the same point means lit (1).
 float shadow_lit(SurfaceFrame sf, vec3 pos, vec4 info) {
 #if VARIANT_SHADOWS
     if (sf.lt.z <= 0.0) return 0.0;
+    if (top_sees_light(sf, pos)) return 1.0;
     float back = (u_h_top - pos.z) / sf.lt.z;
     vec2 start = pos.xy + back * sf.lt.xy;
     Trace sh = trace_detail(start, u_h_top, -sf.lt, sf.kappa_l);
