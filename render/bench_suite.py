@@ -389,11 +389,9 @@ def _rows(results: dict, view: str | None = None) -> list[dict]:
 
 
 def check_targets(results: dict, cfg: BenchConfig) -> list[dict]:
-    """The issue's targets at close and middle views, each ``met`` True / False / None (not measured)."""
+    """The speed, accuracy and memory targets at every view, each ``met`` True / False / None (not measured)."""
     out = []
-    views = [v for v in ("close", "middle") if v in cfg.views]
-    if not views:
-        views = list(cfg.views)[:1]
+    views = list(cfg.views)
     for sc in results["scenes"]:
         name = sc["name"]
         for view in views:
@@ -409,6 +407,10 @@ def check_targets(results: dict, cfg: BenchConfig) -> list[dict]:
                 out.append({"scene": name, "view": view, "target": "point sampling ≤ relief 1024² (ms)",
                             "met": None, "detail": "relief 1024² not in this run"})
             aa = rows.get("path --aa")
+            if aa is not None and point:
+                out.append({"scene": name, "view": view, "target": "--aa ≤ 2× point sampling (ms)",
+                            "met": aa["ms"] <= 2.0 * point["ms"],
+                            "detail": f"{aa['ms']:.1f} ms vs {point['ms']:.1f} ms ({aa['ms'] / point['ms']:.2f}×)"})
             fsaa = [a for a in rows.values() if a["kind"] == "relief" and a["fsaa"]]
             reliefs = [a for a in rows.values() if a["kind"] == "relief" and a["resolution"] <= 2048]
             if aa is not None:

@@ -106,9 +106,37 @@ def run_profile(scenes: list[str | Path], cfg: ProfileConfig, out_dir: str | Pat
                                     "defines": renderers["+ AOVs"].defines})
         for r in renderers.values():
             r.release()
+    results["targets"] = profile_targets(results)
     (out / "profile.json").write_text(json.dumps(results, indent=1))
     (out / "profile.md").write_text(profile_markdown(results))
     return results
+
+
+def profile_targets(results: dict) -> list[dict]:
+    """The speed targets, per scene × view, from one run: point sampling (the full renderer) ≤ relief
+    mapping 1024²; ``--aa`` ≤ 2× point sampling and ≤ relief 1024² with 4× FSAA; the sphere's ms per
+    covered pixel within 2× the plane's bricks'. ``met`` is None where a method was not timed."""
+    out = []
+    relief, fsaa = f"relief {RELIEF_RESOLUTION}²", f"relief {RELIEF_RESOLUTION}² 4x FSAA"
+    per_px = {(r["scene"], r["view"]): r["ms"]["+ AOVs"] / max(r["covered"], 1e-9) for r in results["rows"]}
+
+    def add(row, target, a, b, factor=1.0):
+        met = None if a is None or b is None else a <= factor * b
+        detail = "not timed" if met is None else f"{a:.1f} vs {b:.1f} ms ({a / b:.2f}×)"
+        out.append({"scene": row["scene"], "view": row["view"], "target": target, "met": met, "detail": detail})
+
+    for row in results["rows"]:
+        ms = row["ms"]
+        point, aa = ms["+ AOVs"], ms.get("--aa")
+        add(row, f"point sampling ≤ {relief}", point, ms.get(relief))
+        add(row, "--aa ≤ 2× point sampling", aa, point, 2.0)
+        add(row, f"--aa ≤ {fsaa}", aa, ms.get(fsaa))
+        if row["scene"] == "sphere" and ("bricks", row["view"]) in per_px:
+            out.append({"scene": "sphere", "view": row["view"], "target": "sphere ≤ 2× bricks per covered pixel",
+                        "met": per_px[("sphere", row["view"])] <= 2.0 * per_px[("bricks", row["view"])],
+                        "detail": f"{per_px[('sphere', row['view'])] / per_px[('bricks', row['view'])]:.2f}× "
+                                  "the bricks' ms per covered pixel"})
+    return out
 
 
 def profile_markdown(results: dict) -> str:
@@ -130,4 +158,10 @@ def profile_markdown(results: dict) -> str:
             prev = ms[s]
         cells += [f"{ms[k]:.1f}" for k in extra]
         lines.append(f"| {row['scene']} | {row['view']} | " + " | ".join(cells) + " |")
+    targets = results.get("targets") or []
+    if targets:
+        lines += ["", "## Targets", "", "| scene | view | target | result | numbers |", "|---|---|---|---|---|"]
+        for t in targets:
+            met = "not measured" if t["met"] is None else ("met" if t["met"] else "**missed**")
+            lines.append(f"| {t['scene']} | {t['view']} | {t['target']} | {met} | {t['detail']} |")
     return "\n".join(lines) + "\n"

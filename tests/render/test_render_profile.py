@@ -73,5 +73,8 @@ def test_bench_profile_writes_the_table(tmp_path, monkeypatch):
     assert row["scene"] == "bricks" and row["view"] == "middle"
     assert set(data["stages"]) | {"--aa", "--aa, no shadows"} == set(row["ms"])
     assert all(v > 0 for v in row["ms"].values())
+    targets = {t["target"]: t for t in data["targets"]}
+    assert targets["--aa ≤ 2× point sampling"]["met"] == (row["ms"]["--aa"] <= 2 * row["ms"]["+ AOVs"])
+    assert targets["point sampling ≤ relief 1024²"]["met"] is None  # --tiny times no relief mapping
     md = (out / "profile.md").read_text()
     assert data["gl_renderer"] in md and "| bricks | middle |" in md
