@@ -103,50 +103,64 @@ const int PERTURBED_SAMPLES = 2;
 const int PERTURBED_APPROACH = 4;
 const int PERTURBED_BISECT = 10;
 
-// Whether the point of ray r at t is solid, with every frame taken at that point: exact where the
-// local straight model of a perturbed element (right only where its frames are taken) is not.
-bool solid_at(vec4 cell, Ray r, float t) {
-    vec4 info;
-    bool unused;
-    eval_cell(cell, r, t, t + 1e-4, r.o + t * r.d, info, unused);
-    return in_solid(t);
-}
-
-// The first solid point between lo (not solid) and hi (solid), by bisection; its facet is the one the
-// local model (frames there) enters through nearest to it, looking back from it by up to 1e-4.
-float perturbed_bisect(vec4 cell, Ray r, float lo, float hi, float pa, float pb, out vec4 info) {
-    for (int it = 0; it < PERTURBED_BISECT; ++it) {
-        float mid = 0.5 * (lo + hi);
-        if (solid_at(cell, r, mid)) hi = mid; else lo = mid;
-    }
-    bool unused;
-    eval_cell(cell, r, max(pa, hi - 1e-4), pb, r.o + hi * r.d, info, unused);
-    return hi;
-}
-
 // A perturbed element's profile changes along the ray, so the local model's first entry, even with
 // its frames settled at the hit, can lie past solid the ray met earlier, or on no solid at all (the
-// model can also miss the piece's solid altogether). Where the point just past the model's hit is
-// solid, look for solid between the piece's start pa and the hit, closing in on the hit; otherwise over
-// the whole piece; bisect to the first solid point found.
+// model can also miss the piece's solid altogether). Membership with every frame taken at the point
+// itself is exact, so: check the point just past the model's hit; then sample the piece from its start
+// pa, uniformly up to the hit (to the piece's end pb without one) and closing in on the hit; bisect to
+// the first solid point found; its facet is the one the local model with frames there enters through,
+// looking back by up to 1e-4. One loop with one evaluation of the cell per step, so the shader
+// compiles one copy of it (several made llvmpipe's compile of the generic --aa variant take minutes).
 float perturbed_entry(vec4 cell, Ray r, float pa, float pb, float t_hit, inout vec4 info) {
-    bool hit = t_hit < BIG && solid_at(cell, r, t_hit + 4.0 * T_EPS);
-    float end = hit ? t_hit : pb;
+    bool hit = t_hit < BIG;
+    float end = pb;
     float lo = pa;
-    int uniform_samples = hit ? PERTURBED_SAMPLES - 1 : PERTURBED_SAMPLES;
-    for (int k = 1; k <= uniform_samples; ++k) {
-        float t = mix(pa, end, float(k) / float(PERTURBED_SAMPLES));
-        if (solid_at(cell, r, t)) return perturbed_bisect(cell, r, lo, t, pa, pb, info);
-        lo = t;
+    float hi = BIG;
+    float gap = 0.0;
+    int n_uniform = PERTURBED_SAMPLES;
+    int phase = hit ? 0 : 1;  // 0 the hit, 1 uniform samples, 2 closing in, 3 bisection, 4 the facet
+    int k = 1;
+    int it = 0;
+    for (int step = 0; step < 2 + PERTURBED_SAMPLES + PERTURBED_APPROACH + PERTURBED_BISECT; ++step) {
+        float t = phase == 0 ? t_hit + 4.0 * T_EPS
+                : phase == 1 ? mix(pa, end, float(k) / float(PERTURBED_SAMPLES))
+                : phase == 2 ? t_hit - gap * exp2(-float(k))
+                : phase == 3 ? 0.5 * (lo + hi) : hi;
+        vec4 info2;
+        bool unused;
+        eval_cell(cell, r, phase == 4 ? max(pa, hi - 1e-4) : t, phase == 4 ? pb : t + 1e-4, r.o + t * r.d,
+                  info2, unused);
+        if (phase == 4) {
+            info = info2;
+            return hi;
+        }
+        bool solid = in_solid(t);
+        if (phase == 0) {
+            hit = solid;
+            end = hit ? t_hit : pb;
+            n_uniform = hit ? PERTURBED_SAMPLES - 1 : PERTURBED_SAMPLES;
+            phase = n_uniform > 0 ? 1 : 2;
+            gap = t_hit - lo;
+        } else if (phase == 3) {
+            if (solid) hi = t; else lo = t;
+            if (++it == PERTURBED_BISECT) phase = 4;
+        } else if (solid) {
+            hi = t;
+            phase = 3;
+        } else {
+            lo = t;
+            ++k;
+            if (phase == 1 && k > n_uniform) {
+                if (!hit) return BIG;
+                phase = 2;
+                k = 1;
+                gap = t_hit - lo;
+            } else if (phase == 2 && k > PERTURBED_APPROACH) {
+                return t_hit;
+            }
+        }
     }
-    if (!hit) return BIG;
-    float gap = t_hit - lo;
-    for (int j = 1; j <= PERTURBED_APPROACH; ++j) {
-        float t = t_hit - gap * exp2(-float(j));
-        if (solid_at(cell, r, t)) return perturbed_bisect(cell, r, lo, t, pa, pb, info);
-        lo = t;
-    }
-    return t_hit;
+    return hit ? t_hit : BIG;
 }
 #endif
 
@@ -249,7 +263,9 @@ void walk_next(inout Walk w, CellRay cr) {
 // The first hit of ray r in cell c over [t_in, t_out] (BIG if none) and its info. last_sub: the facet
 // of the subtraction the ray was last inside (the exit facet when a later piece or cell, with its own
 // straight approximation, finds the ray already out of it: a base "entry" below h = 0).
-float cell_first_hit(vec4 c, Ray r, float t_in, float t_out, vec3 dir, inout vec4 last_sub, out vec4 info) {
+// probe: whether a sine-perturbed element's hit is probed (perturbed_entry); --aa's supersamples skip it.
+float cell_first_hit(vec4 c, Ray r, float t_in, float t_out, vec3 dir, bool probe, inout vec4 last_sub,
+                     out vec4 info) {
     float t_hit = BIG;
     info = vec4(0.0, 0.0, 1.0, -1.0);
     if (c.g < 0.5) {
@@ -276,7 +292,7 @@ float cell_first_hit(vec4 c, Ray r, float t_in, float t_out, vec3 dir, inout vec
     }
 #endif
 #if HAS_PERTURBATION && HAS_CURVED_PERTURBATION
-    bool perturbed = pieces > 0 && cell_has_curved_perturbation(c);
+    bool perturbed = probe && pieces > 0 && cell_has_curved_perturbation(c);
 #endif
     for (int pc = 0; pc < pieces && t_hit >= BIG; ++pc) {
         float pa = mix(ba, bb, float(pc) / float(pieces));
@@ -369,7 +385,7 @@ Trace trace_detail(vec2 uv0, float h0, vec3 dir, float kappa_dir) {
 #endif
         if (walk_reaches(cr, c)) {
             vec4 info;
-            float t_hit = cell_first_hit(c, cr.r, cr.t_in, cr.t_out, dir, last_sub, info);
+            float t_hit = cell_first_hit(c, cr.r, cr.t_in, cr.t_out, dir, true, last_sub, info);
             if (t_hit < BIG) {
                 tr.found = true;
                 tr.t = t_hit;

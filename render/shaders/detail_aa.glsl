@@ -154,6 +154,7 @@ void pick_offer(inout Pick p, float w, vec3 pos, vec4 info) {
 float external_lit(SurfaceFrame sf, vec3 pos, int rec, float margin) {
 #if VARIANT_SHADOWS
     if (sf.lt.z <= 0.0) return 0.0;
+    if (top_sees_light(sf, pos)) return 1.0;
     float back = (u_h_top - pos.z) / sf.lt.z;
     Trace sh = trace_detail(pos.xy + back * sf.lt.xy, u_h_top, -sf.lt, sf.kappa_l);
     float tol = 2e-5 + 2e-3 / float(max(u_grid_size.x, u_grid_size.y));
@@ -400,7 +401,7 @@ DetailHit detail_aa(SurfaceFrame sf, vec4 duv) {
                         Ray rk = cr.r;
                         rk.o += o.x * duv.xy + o.y * duv.zw;
                         vec4 info;
-                        float th = cell_first_hit(c, rk, cr.t_in, cr.t_out, sf.dir, last_sub[k], info);
+                        float th = cell_first_hit(c, rk, cr.t_in, cr.t_out, sf.dir, false, last_sub[k], info);
                         if (th >= BIG) continue;
                         vec3 pos = vec3(rk.o + th * rk.d, rk.hA + rk.hB * th);
                         DetailHit s = shade_point(sf, pos, info, shadow_lit(sf, pos, info));
