@@ -118,7 +118,10 @@ def profile_targets(results: dict) -> list[dict]:
     covered pixel within 2× the plane's bricks'. ``met`` is None where a method was not timed."""
     out = []
     relief, fsaa = f"relief {RELIEF_RESOLUTION}²", f"relief {RELIEF_RESOLUTION}² 4x FSAA"
-    per_px = {(r["scene"], r["view"]): r["ms"]["+ AOVs"] / max(r["covered"], 1e-9) for r in results["rows"]}
+    def base(name: str) -> str:  # a mesh scene is named "<mesh>+<detail>"
+        return name.split("+")[0]
+
+    per_px = {(base(r["scene"]), r["view"]): r["ms"]["+ AOVs"] / max(r["covered"], 1e-9) for r in results["rows"]}
 
     def add(row, target, a, b, factor=1.0):
         met = None if a is None or b is None else a <= factor * b
@@ -131,8 +134,8 @@ def profile_targets(results: dict) -> list[dict]:
         add(row, f"point sampling ≤ {relief}", point, ms.get(relief))
         add(row, "--aa ≤ 2× point sampling", aa, point, 2.0)
         add(row, f"--aa ≤ {fsaa}", aa, ms.get(fsaa))
-        if row["scene"] == "sphere" and ("bricks", row["view"]) in per_px:
-            out.append({"scene": "sphere", "view": row["view"], "target": "sphere ≤ 2× bricks per covered pixel",
+        if base(row["scene"]) == "sphere" and ("bricks", row["view"]) in per_px:
+            out.append({"scene": row["scene"], "view": row["view"], "target": "sphere ≤ 2× bricks per covered pixel",
                         "met": per_px[("sphere", row["view"])] <= 2.0 * per_px[("bricks", row["view"])],
                         "detail": f"{per_px[('sphere', row['view'])] / per_px[('bricks', row['view'])]:.2f}× "
                                   "the bricks' ms per covered pixel"})
