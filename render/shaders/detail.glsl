@@ -16,6 +16,10 @@ struct DetailHit {
     vec3 texture_normal;
 };
 
+// probing of sine-perturbed hits (perturbed_entry) in point-sampling variants only: --aa approximates
+// the pixel anyway, and its variants would compile the probing into every trace they inline
+#define PROBE_PERTURBED (HAS_PERTURBATION && HAS_CURVED_PERTURBATION && !VARIANT_AA)
+
 // passes of frame refinement for quadratic / perturbed elements (1 = frames at the hit once)
 const int REFINE_PASSES = 4;
 // pieces per grid cell of ray length for cells with curved / perturbed elements
@@ -33,7 +37,7 @@ bool cell_needs_refine(vec4 cell) {
     return false;
 }
 
-#if HAS_PERTURBATION && HAS_CURVED_PERTURBATION
+#if PROBE_PERTURBED
 // whether a cell lists an element whose perturbation bends along its length (a sine): the locally
 // straight model, with sigma constant, is right to first order, so a taper (and a sampled perturbation,
 // linear between its samples) settles on the true hit; a sine's curvature needs the probing below
@@ -96,7 +100,7 @@ float eval_cell(vec4 cell, Ray r, float ta, float tb, vec2 xref, out vec4 info, 
     return first_entry(ta, info);
 }
 
-#if HAS_PERTURBATION && HAS_CURVED_PERTURBATION
+#if PROBE_PERTURBED
 // a perturbed element's hit: samples of the ray before it checked for solid, uniform then closing in
 // geometrically, and bisection steps
 const int PERTURBED_SAMPLES = 2;
@@ -291,7 +295,7 @@ float cell_first_hit(vec4 c, Ray r, float t_in, float t_out, vec3 dir, bool prob
         pieces = clamp(int(ceil(len * float(per_cell))), 1, 2 * per_cell);
     }
 #endif
-#if HAS_PERTURBATION && HAS_CURVED_PERTURBATION
+#if PROBE_PERTURBED
     bool perturbed = probe && pieces > 0 && cell_has_curved_perturbation(c);
 #endif
     for (int pc = 0; pc < pieces && t_hit >= BIG; ++pc) {
@@ -325,7 +329,7 @@ float cell_first_hit(vec4 c, Ray r, float t_in, float t_out, vec3 dir, bool prob
             if (settled) break;
         }
 #endif
-#if HAS_PERTURBATION && HAS_CURVED_PERTURBATION
+#if PROBE_PERTURBED
         if (perturbed) t_hit = perturbed_entry(c, r, pa, pb, t_hit, info);
 #endif
     }
