@@ -102,20 +102,8 @@ def bench(
         timer, why = None, "skipped in --tiny"
 
     t0 = time.perf_counter()
-    tmp = Path(tempfile.mkdtemp(prefix=".bench-", dir=output.parent if output.parent.exists() else None))
-    try:
-        with progress() as bar:
-            task = bar.add_task("bench", total=None)
-
-            def step(text: str, total: int) -> None:
-                bar.update(task, description=text, total=total, advance=1)
-
-            results = bs.run_bench(paths, cfg, tmp, progress=step, vectorize_timer=timer, vectorize_note=why)
-        output.mkdir(parents=True, exist_ok=True)
-        for f in tmp.iterdir():
-            shutil.move(str(f), output / f.name)
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
+    results = _run_into(output, "bench", lambda tmp, step: bs.run_bench(
+        paths, cfg, tmp, progress=step, vectorize_timer=timer, vectorize_note=why))
 
     table = Table(title=f"bench ({cfg.preset}) → {output}/bench.md", show_header=True, header_style="bold")
     for col in ("scene", "view", "target", "result", "numbers"):
@@ -140,6 +128,26 @@ def bench(
     write_report(report, results)
 
 
+def _run_into(output: Path, label: str, run):
+    """``run(tmp_dir, progress_step)`` writing into a temporary folder beside ``output``, its files moved
+    into ``output`` only when it succeeds (nothing half-written on failure); its result."""
+    tmp = Path(tempfile.mkdtemp(prefix=".bench-", dir=output.parent if output.parent.exists() else None))
+    try:
+        with progress() as bar:
+            task = bar.add_task(label, total=None)
+
+            def step(text: str, total: int) -> None:
+                bar.update(task, description=text, total=total, advance=1)
+
+            results = run(tmp, step)
+        output.mkdir(parents=True, exist_ok=True)
+        for f in tmp.iterdir():
+            shutil.move(str(f), output / f.name)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    return results
+
+
 def _profile(scenes, quick: bool, tiny: bool, output: Path, size: int | None, frames: int | None,
              report: Path | None) -> None:
     from path_detail.render import profile as pr
@@ -151,20 +159,7 @@ def _profile(scenes, quick: bool, tiny: bool, output: Path, size: int | None, fr
         cfg.frames = frames
     paths = list(scenes or [])
     t0 = time.perf_counter()
-    tmp = Path(tempfile.mkdtemp(prefix=".bench-", dir=output.parent if output.parent.exists() else None))
-    try:
-        with progress() as bar:
-            task = bar.add_task("profile", total=None)
-
-            def step(text: str, total: int) -> None:
-                bar.update(task, description=text, total=total, advance=1)
-
-            results = pr.run_profile(paths, cfg, tmp, progress=step)
-        output.mkdir(parents=True, exist_ok=True)
-        for f in tmp.iterdir():
-            shutil.move(str(f), output / f.name)
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
+    results = _run_into(output, "profile", lambda tmp, step: pr.run_profile(paths, cfg, tmp, progress=step))
     table = Table(title=f"profile → {output}/profile.md (ms/frame)", show_header=True, header_style="bold")
     keys = list(results["rows"][0]["ms"]) if results["rows"] else []
     for col in ("scene", "view", *keys):
