@@ -31,7 +31,16 @@ from .context import get_context, gl_renderer
 from .mesh import Material, MeshData
 from .program import build_program
 from .relief import ReliefMaps
-from .renderer import Frame, RenderOptions, Timing, read_frame, time_frames
+from .renderer import (
+    Frame,
+    RenderOptions,
+    Timing,
+    read_frame,
+    set_uniform,
+    time_frames,
+    upload_view_and_light,
+    write_uniform,
+)
 
 #: most triangles the baseline builds
 MAX_TRIANGLES = 8_000_000
@@ -238,21 +247,15 @@ class GeometryRenderer:
         return gl_renderer(self.ctx)
 
     def _set(self, name: str, value: object) -> None:
-        if name in self.program:
-            self.program[name].value = value
+        set_uniform(self.program, name, value)
 
     def _write(self, name: str, array: np.ndarray) -> None:
-        if name in self.program:
-            self.program[name].write(np.ascontiguousarray(array, dtype=np.float32).tobytes())
+        write_uniform(self.program, name, array)
 
     def set_scene(self, camera: Camera, light: tuple[float, float]) -> None:
         """Upload the camera and light, and fit the shadow map to what ``camera`` sees."""
-        vp = camera.view_projection.astype(np.float32)
-        self.program["u_view_projection"].write(vp.T.copy().tobytes())
-        self._set("u_eye", tuple(float(x) for x in camera.eye))
-        self._set("u_light_dir", tuple(float(x) for x in direction(*light)))
-        self._set("u_light_color", tuple(self.options.light_color))
-        self._set("u_ambient", tuple(self.options.ambient))
+        upload_view_and_light(self.program, camera.view_projection, camera, light, self.options.light_color,
+                              self.options.ambient)
         lm, texel = light_matrix(self.geometry.points, self.geometry.faces, camera, light, self.shadow_size)
         self.depth_program["u_view_projection"].write(lm.astype(np.float32).T.copy().tobytes())
         if "u_light_matrix" in self.program:

@@ -34,12 +34,22 @@ from pathlib import Path
 import moderngl
 import numpy as np
 
-from .camera import Camera, direction
+from .camera import Camera
 from .context import get_context, gl_renderer
 from .detail import cache_dir
 from .mesh import Material, MeshData
 from .program import build_program
-from .renderer import Frame, RenderOptions, Timing, mesh_vertex_array, read_frame, time_frames
+from .renderer import (
+    Frame,
+    RenderOptions,
+    Timing,
+    mesh_vertex_array,
+    read_frame,
+    set_uniform,
+    time_frames,
+    upload_view_and_light,
+    write_uniform,
+)
 
 #: the published step counts are 16-32 linear and 6-8 binary; these are the defaults
 LINEAR_STEPS = 24
@@ -276,20 +286,14 @@ class ReliefRenderer:
         return gl_renderer(self.ctx)
 
     def _set(self, name: str, value: object) -> None:
-        if name in self.program:
-            self.program[name].value = value
+        set_uniform(self.program, name, value)
 
     def _write(self, name: str, array: np.ndarray) -> None:
-        if name in self.program:
-            self.program[name].write(np.ascontiguousarray(array, dtype=np.float32).tobytes())
+        write_uniform(self.program, name, array)
 
     def set_scene(self, camera: Camera, light: tuple[float, float]) -> None:
-        vp = camera.view_projection.astype(np.float32)
-        self.program["u_view_projection"].write(vp.T.copy().tobytes())
-        self._set("u_eye", tuple(float(x) for x in camera.eye))
-        self._set("u_light_dir", tuple(float(x) for x in direction(*light)))
-        self._set("u_light_color", tuple(self.options.light_color))
-        self._set("u_ambient", tuple(self.options.ambient))
+        upload_view_and_light(self.program, camera.view_projection, camera, light, self.options.light_color,
+                              self.options.ambient)
         self._set("u_h_top", float(self.maps.h_top))
         self._set("u_h_min", float(self.maps.h_min))
 

@@ -61,6 +61,29 @@ def read_frame(fbo: moderngl.Framebuffer, size: tuple[int, int], background) -> 
     return Frame(color, hit, normal, tnormal)
 
 
+def set_uniform(program: moderngl.Program, name: str, value: object) -> None:
+    """Set a uniform the program has (a uniform the compiler dropped is skipped)."""
+    if name in program:
+        program[name].value = value
+
+
+def write_uniform(program: moderngl.Program, name: str, array: np.ndarray) -> None:
+    """Write an array uniform the program has, as float32."""
+    if name in program:
+        program[name].write(np.ascontiguousarray(array, dtype=np.float32).tobytes())
+
+
+def upload_view_and_light(program: moderngl.Program, view_projection: np.ndarray, camera: Camera,
+                          light: tuple[float, float], light_color, ambient) -> None:
+    """The uniforms every surface program shares: ``u_view_projection`` (4, 4), the eye, the light's
+    direction (azimuth, elevation in degrees) and colour, the ambient term."""
+    program["u_view_projection"].write(np.asarray(view_projection, dtype=np.float32).T.copy().tobytes())
+    set_uniform(program, "u_eye", tuple(float(x) for x in camera.eye))
+    set_uniform(program, "u_light_dir", tuple(float(x) for x in direction(*light)))
+    set_uniform(program, "u_light_color", tuple(light_color))
+    set_uniform(program, "u_ambient", tuple(ambient))
+
+
 @dataclass
 class RenderOptions:
     """What to draw: ``shadows`` (section 5.6), ``curved`` (curvature tracking), ``generic`` (all-on
@@ -139,8 +162,7 @@ class Renderer:
     # -- uniforms ----------------------------------------------------------------------------------
 
     def _set(self, name: str, value: object) -> None:
-        if name in self.program:
-            self.program[name].value = value
+        set_uniform(self.program, name, value)
 
     def set_scene(self, camera: Camera, light: tuple[float, float], jitter: tuple[float, float] = (0.0, 0.0)) -> None:
         """Upload the camera and light; ``jitter`` shifts the image by a fraction of a pixel (x right, y down)."""
@@ -150,12 +172,7 @@ class Renderer:
             shift[0, 3] = 2.0 * jitter[0] / camera.width
             shift[1, 3] = -2.0 * jitter[1] / camera.height
             vp = shift @ vp
-        vp = vp.astype(np.float32)
-        self.program["u_view_projection"].write(vp.T.copy().tobytes())
-        self._set("u_eye", tuple(float(x) for x in camera.eye))
-        self._set("u_light_dir", tuple(float(x) for x in direction(*light)))
-        self._set("u_light_color", self.options.light_color)
-        self._set("u_ambient", self.options.ambient)
+        upload_view_and_light(self.program, vp, camera, light, self.options.light_color, self.options.ambient)
         m = self.base_material
         self._set("u_base_diffuse", tuple(m.diffuse))
         self._set("u_base_specular", tuple(m.specular))
