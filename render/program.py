@@ -15,6 +15,12 @@ Every define a caller may pass must be declared in the GLSL with its default::
 :func:`assemble` refuses a define that no file declares that way (a typo would otherwise silently
 select the default). The source is never text-replaced.
 
+Two targets from the same files: ``target="desktop"`` (the default) keeps the files' ``#version`` line
+(``430 core``) for moderngl; ``target="es"`` gives GLSL ES 3.00 for WebGL2 (the browser viewer,
+``render/web/``): the version line becomes ``#version 300 es`` and, after the defines, ``highp`` default
+precisions for float, int and the samplers (:data:`ES_PRECISION`). Nothing else differs: the shared
+sources keep to what both languages accept (explicit int/float conversions, no desktop-only built-ins).
+
 One include is generated, not read: ``#include "generated_constants.glsl"`` gives ``const int NAME = value;``
 for every name of ``encode/tolerances.py``'s ``SHADER_CONSTANTS`` (relation kinds, cell and element flags,
 reference limits), so the shader reads the encoder's codes from the table the encoder writes them with.
@@ -39,6 +45,12 @@ _INCLUDE = re.compile(r'^\s*#\s*include\s+"([^"]+)"\s*$')
 _VERSION = re.compile(r"^\s*#\s*version\b")
 _DECLARED = re.compile(r"^\s*#\s*ifndef\s+([A-Za-z_][A-Za-z0-9_]*)\s*$")
 _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+
+#: the assembly targets: desktop GL (the files' own ``#version``) and GLSL ES 3.00 (WebGL2)
+TARGETS = ("desktop", "es")
+ES_VERSION = "#version 300 es"
+#: default precisions of the ES target (ES fragment shaders have none for float; the detail needs highp)
+ES_PRECISION = ("precision highp float;", "precision highp int;", "precision highp sampler2D;")
 
 
 def generated_constants() -> str:
@@ -87,12 +99,16 @@ def assemble(
     defines: Mapping[str, object] | None = None,
     directory: Path = SHADER_DIR,
     extra: Mapping[str, object] | None = None,
+    target: str = "desktop",
 ) -> Assembled:
     """Expand ``name`` (a file in ``directory``) with its includes and inject ``defines``.
 
     ``defines`` must be declared in the GLSL (``#ifndef NAME``); ``extra`` defines are injected without
     that check (e.g. the stage define ``VERTEX_SHADER``). Values: bool → 0/1, int, float, or text.
+    ``target``: ``"desktop"`` (the file's ``#version``) or ``"es"`` (GLSL ES 3.00, see the module doc).
     """
+    if target not in TARGETS:
+        raise ShaderError(f"unknown shader target {target!r} (choose from {', '.join(TARGETS)})")
     sources: list[str] = []
     declared: set[str] = set()
     seen: set[str] = set()
@@ -115,11 +131,13 @@ def assemble(
         if depth == 0:
             if not lines or not _VERSION.match(lines[0]):
                 raise ShaderError(f"{fname}: the first line must be #version")
-            out.append(lines[0])
+            out.append(ES_VERSION if target == "es" else lines[0])
             for key, value in (extra or {}).items():
                 out.append(f"#define {key} {_format_value(value)}")
             for key, value in (defines or {}).items():
                 out.append(f"#define {key} {_format_value(value)}")
+            if target == "es":
+                out.extend(ES_PRECISION)
             start = 1
         elif any(_VERSION.match(line) for line in lines):
             raise ShaderError(f"{fname}: an included file must not have #version")
