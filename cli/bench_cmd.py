@@ -8,8 +8,8 @@ Examples::
     path-detail bench --profile -o bench/results/              # where a frame's time goes, stage by stage
 
 Writes ``DIR/bench.md``, ``DIR/bench.json`` and the plots (``accuracy-*.png``, ``memory.png``,
-``grid-sweep.png``) and one labelled comparison image per scene (see ``render/bench_suite.py``); with
-``--profile``, ``DIR/profile.md`` and ``DIR/profile.json`` instead (see ``render/profile.py``).
+``grid-sweep.png``) and one labelled comparison image per scene (see ``render/bench/suite.py``); with
+``--profile``, ``DIR/profile.md`` and ``DIR/profile.json`` instead (see ``render/bench/profile.py``).
 """
 
 from __future__ import annotations
@@ -70,7 +70,7 @@ def bench(
     report: Annotated[Path | None, typer.Option("--report", help="Also write the results JSON here.")] = None,
 ) -> None:
     """Benchmark the path shader against relief mapping (and geometry): time, error, memory."""
-    from path_detail.render import bench_suite as bs
+    from path_detail.render.bench import suite as bs
 
     if profile:
         _profile(scenes, quick, tiny, output, size, frames, report)
@@ -112,7 +112,7 @@ def bench(
         met = "not measured" if t["met"] is None else ("met" if t["met"] else "MISSED")
         table.add_row(t["scene"], t["view"], t["target"], met, t["detail"])
     out.print(table)
-    from path_detail.render.bench_report import cpu_speedups
+    from path_detail.render.bench.report import cpu_speedups
 
     ups = cpu_speedups(results)
     if ups is not None:
@@ -150,7 +150,7 @@ def _run_into(output: Path, label: str, run):
 
 def _profile(scenes, quick: bool, tiny: bool, output: Path, size: int | None, frames: int | None,
              report: Path | None) -> None:
-    from path_detail.render import profile as pr
+    from path_detail.render.bench import profile as pr
 
     cfg = pr.ProfileConfig.tiny() if tiny else pr.ProfileConfig.quick() if quick else pr.ProfileConfig()
     if size is not None:

@@ -15,7 +15,7 @@ From Python::
 Method names (:func:`parse_method`): ``path`` (point sampling), ``aa`` (the path shader's ``--aa``),
 ``ssN`` (the path shader with N stratified samples per pixel), ``reliefR`` (relief mapping at R², default
 512; ``-fsaa`` adds 2×2 supersampling, the paper's "4× FSAA"), ``geometryD`` (a displaced mesh of the
-R=D height map drawn as real triangles with the path renderer's shading: ``render/geometry_baseline.py``).
+R=D height map drawn as real triangles with the path renderer's shading: ``render/baselines/geometry.py``).
 The reference is the path shader at ``reference_samples`` (64) samples per pixel; errors are mean FLIP
 (LDR, sRGB, 67 ppd).
 """
@@ -31,10 +31,10 @@ import numpy as np
 from path_detail.encode.errors import GeometryUnavailable, InputError
 from path_detail.encode.tolerances import DEFAULT_AA_SAMPLES, REFERENCE_SAMPLES
 
+from .baselines.relief import ReliefMaps, ReliefOptions, ReliefRenderer, relief_maps
 from .camera import Camera
 from .image import linear_to_srgb
 from .mesh import MeshData
-from .relief import ReliefMaps, ReliefOptions, ReliefRenderer, relief_maps
 from .renderer import Renderer, RenderOptions
 
 DEFAULT_RELIEF = 512
@@ -186,7 +186,7 @@ class MethodSet:
                           extra={"resolution": spec.resolution, "fsaa": spec.fsaa,
                                  "linear_steps": r.options.linear_steps, "binary_steps": r.options.binary_steps,
                                  "map_supersample": m.supersample, "map_seconds": m.seconds})
-        from .geometry_baseline import render_geometry
+        from .baselines.geometry import render_geometry
 
         g = render_geometry(self.mesh, self.maps(spec.resolution), camera, light, spec.resolution,
                             frames=max(frames, 1), warmup=warmup, options=RenderOptions(shadows=self.shadows))

@@ -56,3 +56,15 @@ def get_context() -> moderngl.Context:
 def gl_renderer(ctx: moderngl.Context) -> str:
     """``GL_RENDERER``, e.g. ``llvmpipe (LLVM 15.0.6, 256 bits)``."""
     return str(ctx.info.get("GL_RENDERER", "unknown"))
+
+
+_PARKING: dict[int, moderngl.Framebuffer] = {}
+
+
+def parking_framebuffer(ctx: moderngl.Context) -> moderngl.Framebuffer:
+    """A 1×1 framebuffer per context to bind while other framebuffers are released (a standalone context
+    has no default one)."""
+    fbo = _PARKING.get(id(ctx))
+    if fbo is None:
+        fbo = _PARKING[id(ctx)] = ctx.framebuffer(color_attachments=[ctx.renderbuffer((1, 1))])
+    return fbo

@@ -15,7 +15,7 @@ import moderngl
 import numpy as np
 
 from .camera import Camera, direction
-from .context import get_context, gl_renderer
+from .context import get_context, gl_renderer, parking_framebuffer
 from .detail import Detail, variant_defines
 from .mesh import VERTEX_ATTRIBUTES, VERTEX_FORMAT, Material, MeshData
 from .program import build_program
@@ -236,7 +236,7 @@ class Renderer:
     def release(self) -> None:
         # moderngl rebinds the previously bound framebuffer when it creates one: never leave a released
         # framebuffer bound (a standalone context has no default framebuffer to fall back to)
-        _parking_framebuffer(self.ctx).use()
+        parking_framebuffer(self.ctx).use()
         for obj in (*self._textures, *self._targets, self._depth, self.fbo, self.vao, self._vbo,
                     self._ibo, self.program):
             obj.release()
@@ -274,15 +274,3 @@ def subpixel_offsets(n: int) -> list[tuple[float, float]]:
             f *= 0.5
         out.append(((i + 0.5) / n - 0.5, x + 0.5 / n - 0.5))
     return out
-
-
-_PARKING: dict[int, moderngl.Framebuffer] = {}
-
-
-def _parking_framebuffer(ctx: moderngl.Context) -> moderngl.Framebuffer:
-    """A 1×1 framebuffer per context to bind while other framebuffers are released."""
-    fbo = _PARKING.get(id(ctx))
-    if fbo is None:
-        fbo = ctx.framebuffer(color_attachments=[ctx.renderbuffer((1, 1))])
-        _PARKING[id(ctx)] = fbo
-    return fbo

@@ -8,7 +8,8 @@ import pytest
 from typer.testing import CliRunner
 
 from path_detail.cli.main import app
-from path_detail.render.bench_suite import BenchConfig, pareto
+from path_detail.render.bench.report import pareto
+from path_detail.render.bench.suite import BenchConfig
 
 from helpers import SAMPLES
 

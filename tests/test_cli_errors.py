@@ -226,7 +226,7 @@ def serve() -> None:
 
     for module in (*(f"path_detail.cli.{m}" for m in cli.COMMANDS.values()), "path_detail.cli.material_detail",
                    "path_detail.render.renderer", "path_detail.render.detail", "path_detail.render.output",
-                   "path_detail.render.compare", "path_detail.render.turntable", "path_detail.render.bench_suite",
+                   "path_detail.render.compare", "path_detail.render.turntable", "path_detail.render.bench.suite",
                    "path_detail.encode.encoder", "path_detail.encode.exr", "path_detail.encode.worldpaths",
                    "path_detail.vectorize.pipeline"):
         importlib.import_module(module)  # what the commands import when they run

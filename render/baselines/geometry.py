@@ -26,12 +26,11 @@ import numpy as np
 
 from path_detail.encode.errors import GeometryUnavailable
 
-from .camera import Camera, direction, look_at
-from .context import get_context, gl_renderer
-from .mesh import Material, MeshData
-from .program import build_program
-from .relief import ReliefMaps
-from .renderer import (
+from ..camera import Camera, direction, look_at
+from ..context import get_context, gl_renderer, parking_framebuffer
+from ..mesh import Material, MeshData
+from ..program import build_program
+from ..renderer import (
     Frame,
     RenderOptions,
     Timing,
@@ -41,6 +40,7 @@ from .renderer import (
     upload_view_and_light,
     write_uniform,
 )
+from .relief import ReliefMaps
 
 #: most triangles the baseline builds
 MAX_TRIANGLES = 8_000_000
@@ -293,9 +293,7 @@ class GeometryRenderer:
         return time_frames(self.ctx, self.draw, self.draw, frames, warmup)
 
     def release(self) -> None:
-        from .renderer import _parking_framebuffer
-
-        _parking_framebuffer(self.ctx).use()
+        parking_framebuffer(self.ctx).use()
         for obj in (self._material, self._shadow, self.shadow_fbo, *self._targets, self._depth, self.fbo,
                     self.vao, self.depth_vao, self._vbo, self._ibo, self.program, self.depth_program):
             obj.release()

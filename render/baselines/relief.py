@@ -3,7 +3,7 @@
 From the command line (``cli/render_cmd.py``, ``cli/bench_cmd.py``)::
 
     path-detail render samples/plane.obj --compare relief            # see render/compare.py
-    path-detail bench samples/bricks.paths.json --quick               # see render/bench_suite.py
+    path-detail bench samples/bricks.paths.json --quick               # see render/bench/suite.py
 
 From Python::
 
@@ -34,12 +34,12 @@ from pathlib import Path
 import moderngl
 import numpy as np
 
-from .camera import Camera
-from .context import get_context, gl_renderer
-from .detail import cache_dir
-from .mesh import Material, MeshData
-from .program import build_program
-from .renderer import (
+from ..camera import Camera
+from ..context import get_context, gl_renderer, parking_framebuffer
+from ..detail import cache_dir
+from ..mesh import Material, MeshData
+from ..program import build_program
+from ..renderer import (
     Frame,
     RenderOptions,
     Timing,
@@ -332,18 +332,7 @@ class ReliefRenderer:
         return time_frames(self.ctx, self.draw, self.draw, frames, warmup)
 
     def release(self) -> None:
-        _parking(self.ctx).use()
+        parking_framebuffer(self.ctx).use()
         for obj in (self._relief, self._material, *self._targets, self._depth, self.fbo, self.vao,
                     self._vbo, self._ibo, self.program):
             obj.release()
-
-
-_PARKING: dict[int, moderngl.Framebuffer] = {}
-
-
-def _parking(ctx: moderngl.Context) -> moderngl.Framebuffer:
-    """A 1×1 framebuffer to bind while others are released (a standalone context has no default one)."""
-    fbo = _PARKING.get(id(ctx))
-    if fbo is None:
-        fbo = _PARKING[id(ctx)] = ctx.framebuffer(color_attachments=[ctx.renderbuffer((1, 1))])
-    return fbo

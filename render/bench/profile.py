@@ -25,12 +25,12 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .bench_suite import DEFAULT_SCENES, LIGHT, SAMPLES, load_bench_scene
-from .camera import orbit_camera
-from .compare import MethodSet
-from .context import get_context, gl_renderer
-from .detail import as_detail
-from .renderer import Renderer, RenderOptions
+from ..camera import orbit_camera
+from ..compare import MethodSet
+from ..context import get_context, gl_renderer
+from ..detail import as_detail
+from ..renderer import Renderer, RenderOptions
+from .suite import DEFAULT_SCENES, LIGHT, SAMPLES, load_bench_scene
 
 #: (label, RenderOptions fields) of the cumulative stages
 STAGES: tuple[tuple[str, dict], ...] = (

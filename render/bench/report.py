@@ -1,10 +1,29 @@
-"""``bench.md`` and the matplotlib plots of a bench run (``render/bench_suite.py``'s results dict)."""
+"""``bench.md`` and the matplotlib plots of a bench run (``render/bench/suite.py``'s results dict)."""
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
-from .bench_suite import PAPER_TABLE1, pareto
+#: the paper's Table 1 (GeForce 8800): figure, fps, memory in KB, grid / data texture resolution
+PAPER_TABLE1 = [
+    ("1 left", 57.7, 535, "250x250 / 137x137"), ("1 middle", 59.5, 535, "250x250 / 137x137"),
+    ("1 right", 78.1, 535, "250x250 / 137x137"), ("8 top left", 245.0, 30.6, "50x50 / 42x42"),
+    ("8 top middle", 56.6, 12, "25x25 / 24x24"), ("8 top right", 156.4, 1, "2x2 / 8x8"),
+    ("8 bottom left", 193.2, 64, "100x100 / 39x39"), ("8 bottom middle", 36.8, 50, "75x75 / 42x42"),
+    ("8 bottom right", 84.4, 198, "100x100 / 101x101"),
+]
+
+
+def pareto(points: list[tuple[float, float]]) -> list[int]:
+    """Indices of the points not dominated in (time, error), both lower is better, sorted by time."""
+    order = sorted(range(len(points)), key=lambda i: (points[i][0], points[i][1]))
+    front, best = [], math.inf
+    for i in order:
+        if points[i][1] < best:
+            front.append(i)
+            best = points[i][1]
+    return front
 
 
 def _kb(n: float) -> str:
@@ -141,7 +160,7 @@ def cpu_reference_lines(results: dict) -> list[str]:
         return []
     n = rows[0]["size"]
     lines = ["", "## Against the exact CPU method", "",
-             f"The CPU reference (`render/reference_image.py`: each pixel's ray marched through the solid's "
+             f"The CPU reference (`render/reference/image.py`: each pixel's ray marched through the solid's "
              f"point-membership test and bisected to its surface, numpy on one process) and the path shader "
              f"(point sampling, no shadows: the reference traces none) draw the same {n}² image of each view; "
              f"CPU: the wall time of that image; shader: median ms/frame after the image. The shader is "

@@ -21,7 +21,7 @@ What it measures, per scene and view (close, middle, far, grazing):
 - the specialized shader variant against the generic (all-on) one;
 - encode time of each scene, and the vectorize time of its rasterized height map (a callback from the
   CLI, since ``render`` does not import ``vectorize``);
-- the exact CPU method (``render/reference_image.py``: the point-membership march of the solid, bisected to
+- the exact CPU method (``render/reference/image.py``: the point-membership march of the solid, bisected to
   its surface) against the path shader's point sampling on the same image, at ``cpu_reference_size``² for
   each view of a scene on ``samples/plane.obj``: the shader's speed-up beside the paper's 1500×.
 
@@ -31,7 +31,6 @@ Every ratio is between methods measured in the same run on the same context.
 from __future__ import annotations
 
 import json
-import math
 import platform
 import statistics
 import time
@@ -44,31 +43,21 @@ import numpy as np
 from path_detail.encode.errors import InputError
 from path_detail.encode.tolerances import BENCH_VIEWS, DEFAULT_FOV, DEFAULT_LIGHT, REFERENCE_SAMPLES
 
-from .camera import orbit_camera
-from .compare import MethodSet, MethodSpec, flip_error, psnr
-from .context import get_context, gl_renderer
-from .detail import as_detail, find_sidecar
-from .mesh import MeshData, load_mesh
-from .relief import mip_chain_texels
-from .renderer import Renderer, RenderOptions
+from ..baselines.relief import mip_chain_texels
+from ..camera import orbit_camera
+from ..compare import MethodSet, MethodSpec, flip_error, psnr
+from ..context import get_context, gl_renderer
+from ..detail import as_detail, find_sidecar
+from ..mesh import MeshData, load_mesh
+from ..renderer import Renderer, RenderOptions
 
-SAMPLES = Path(__file__).resolve().parents[1] / "samples"
+SAMPLES = Path(__file__).resolve().parents[2] / "samples"
 DEFAULT_SCENES = ("bricks.paths.json", "crossing.paths.json", "curve.paths.json", "letters.paths.json")
 LIGHT = DEFAULT_LIGHT
 
 #: the paper's speed-up of its shader over the exact CPU method of its reference [17] (section 6, Figure 13)
 PAPER_CPU_SPEEDUP = 1500.0
 H_AGREE_TOL = 1e-4  # texture units: a shader hit height "agrees" with the CPU reference's this closely
-
-#: the paper's Table 1 (GeForce 8800): figure, fps, memory in KB, grid / data texture resolution
-PAPER_TABLE1 = [
-    ("1 left", 57.7, 535, "250x250 / 137x137"), ("1 middle", 59.5, 535, "250x250 / 137x137"),
-    ("1 right", 78.1, 535, "250x250 / 137x137"), ("8 top left", 245.0, 30.6, "50x50 / 42x42"),
-    ("8 top middle", 56.6, 12, "25x25 / 24x24"), ("8 top right", 156.4, 1, "2x2 / 8x8"),
-    ("8 bottom left", 193.2, 64, "100x100 / 39x39"), ("8 bottom middle", 36.8, 50, "75x75 / 42x42"),
-    ("8 bottom right", 84.4, 198, "100x100 / 101x101"),
-]
-
 
 @dataclass
 class BenchConfig:
@@ -151,17 +140,6 @@ def load_bench_scene(path: str | Path, plane: Path | None = None) -> Scene:
     return Scene(label, str(path), mesh, scene, res, statistics.median(times), on_plane)
 
 
-def pareto(points: list[tuple[float, float]]) -> list[int]:
-    """Indices of the points not dominated in (time, error), both lower is better, sorted by time."""
-    order = sorted(range(len(points)), key=lambda i: (points[i][0], points[i][1]))
-    front, best = [], math.inf
-    for i in order:
-        if points[i][1] < best:
-            front.append(i)
-            best = points[i][1]
-    return front
-
-
 def _specs(cfg: BenchConfig) -> list[MethodSpec]:
     specs = [MethodSpec("path"), MethodSpec("path", aa=True)]
     specs += [MethodSpec("path", samples=n) for n in cfg.samples if n > 1]
@@ -214,7 +192,7 @@ def run_bench(scenes: list[str | Path], cfg: BenchConfig, out_dir: str | Path,
                  "elements": rep["elements"], "map_seconds": {}}
         methods = MethodSet(sc.mesh, sc.scene, detail, size)
         if cfg.map_supersample is not None:
-            from .relief import relief_maps
+            from ..baselines.relief import relief_maps
 
             for r in cfg.resolutions:
                 methods._maps[r] = relief_maps(sc.scene, r, cfg.map_supersample)
@@ -279,7 +257,7 @@ def run_bench(scenes: list[str | Path], cfg: BenchConfig, out_dir: str | Path,
     results["grid_sweep_scene"] = sweep_scene.name
     results["targets"] = check_targets(results, cfg)
     results["seconds"] = round(time.perf_counter() - t_start, 1)
-    from .bench_report import write_markdown, write_plots
+    from .report import write_markdown, write_plots
 
     results["plots"] = write_plots(results, out)
     (out / "bench.json").write_text(json.dumps(results, indent=2, allow_nan=False, default=_json) + "\n")
@@ -301,7 +279,7 @@ def _cpus() -> int:
 
 def _save_view(out: Path, name: str, ref, done: list, cam, cfg: BenchConfig) -> str:
     """A labelled comparison image of one view: point sampling, --aa, 4 spp and relief at the middle R."""
-    from .compare import Comparison, write_comparison
+    from ..compare import Comparison, write_comparison
 
     r = cfg.resolutions[len(cfg.resolutions) // 2]
     keep = ("path (1 spp)", "path --aa", "path 4 spp", f"relief {r}²", f"relief {r}² 4x FSAA")
@@ -330,14 +308,14 @@ def _cpu_reference(sc: Scene, detail, cfg: BenchConfig) -> list[dict]:
     """The exact CPU method against the path shader on the same image, per view.
 
     Both draw each view at ``cpu_reference_size``² (the CPU reference takes seconds per image there): the
-    CPU reference's wall time of one image (:func:`render.reference_image.reference`: camera rays, the
+    CPU reference's wall time of one image (:func:`render.reference.image.reference`: camera rays, the
     march and bisection, feature ids; the solid's set-up not counted), and the shader's median ms/frame of
     point sampling without shadows (the reference traces none), after the image it draws. ``agree``: the
     share of pixels both cover whose hit heights agree within :data:`H_AGREE_TOL`.
     """
     from path_detail.encode.solid import Solid
 
-    from .reference_image import reference
+    from ..reference.image import reference
 
     n = int(cfg.cpu_reference_size)
     size = (n, n)

@@ -1,7 +1,7 @@
 """Renderer benchmark: ms/frame of the specialized shader variant against the generic (all-on) one and
 against a trivial shader that only samples one texture per fragment (the floor of this machine).
 
-    python -m path_detail.render.benchmark --size 512 --frames 3 --report bench.json
+    python -m path_detail.render.bench.variants --size 512 --frames 3 --report bench.json
 
 Times are medians of ``frames`` draws after a warm-up, ``ctx.finish()`` around each draw, all measured
 in one run on one context, so ratios are comparable; on a CPU rasterizer (llvmpipe) report ratios, not
@@ -13,8 +13,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import statistics
-import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -23,13 +21,13 @@ import numpy as np
 
 from path_detail.encode.tolerances import DEFAULT_FOV, DEFAULT_LIGHT
 
-from .camera import orbit_camera
-from .context import get_context, gl_renderer
-from .detail import Detail, as_detail, find_sidecar, load_detail
-from .mesh import MeshData, load_mesh
-from .renderer import Renderer, RenderOptions
+from ..camera import orbit_camera
+from ..context import get_context, gl_renderer
+from ..detail import Detail, as_detail, find_sidecar, load_detail
+from ..mesh import MeshData, load_mesh
+from ..renderer import Renderer, RenderOptions, time_frames
 
-SAMPLES = Path(__file__).resolve().parents[1] / "samples"
+SAMPLES = Path(__file__).resolve().parents[2] / "samples"
 
 _TRIVIAL_VS = """#version 430 core
 in vec3 in_position;
@@ -54,20 +52,6 @@ def isolated_grooves_scene(n: int = 8) -> dict:
             "profiles": {"v": {"points": [[-0.012, 0.0], [0.0, -0.01], [0.012, 0.0]]}}, "paths": paths}
 
 
-def _median_ms(ctx: moderngl.Context, draw, frames: int, warmup: int) -> float:
-    for _ in range(warmup):
-        draw()
-        ctx.finish()
-    samples = []
-    for _ in range(frames):
-        ctx.finish()
-        t0 = time.perf_counter()
-        draw()
-        ctx.finish()
-        samples.append((time.perf_counter() - t0) * 1e3)
-    return statistics.median(samples)
-
-
 def trivial_ms(ctx: moderngl.Context, mesh: MeshData, camera, size: tuple[int, int], frames: int,
                warmup: int) -> float:
     """ms/frame of drawing ``mesh`` with a shader that samples one RGBA8 texture per fragment."""
@@ -90,7 +74,7 @@ def trivial_ms(ctx: moderngl.Context, mesh: MeshData, camera, size: tuple[int, i
         tex.use(0)
         vao.render(moderngl.TRIANGLES)
 
-    ms = _median_ms(ctx, draw, frames, warmup)
+    ms = time_frames(ctx, draw, draw, frames, warmup).ms_per_frame
     for obj in (vao, vbo, ibo, tex, fbo, color, depth, prog):
         obj.release()
     return ms

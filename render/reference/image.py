@@ -3,7 +3,7 @@ at ``samples/plane.obj`` (world ``x = 2u − 1``, ``z = 1 − 2v``, ``y`` = heig
 world units along u, v and h), the ray marched finely through the solid of ``docs/geometry.md`` and
 bisected to its surface: the hit height, the hit point and the feature id, the AOVs the shader writes
 (``--aov depth,feature``); :func:`shadowed` for §5.6. The shading of a hit is
-:func:`path_detail.render.reference.shade`.
+:func:`path_detail.render.reference.shading.shade`.
 
 Shares no intersection code with the shader: rays come from :class:`path_detail.render.camera.Camera`,
 membership from :class:`path_detail.encode.solid.Solid`.
@@ -17,8 +17,8 @@ import numpy as np
 
 from path_detail.encode.solid import Solid
 
-from .camera import Camera
-from .reference import surface_between
+from ..camera import Camera
+from .shading import surface_between
 
 PLANE_SCALE = 2.0  # world units per texture unit (u, v and h) on samples/plane.obj
 MARCH_DX = 2e-4  # longest horizontal march step (uv) of the reference

@@ -21,27 +21,11 @@
 #define GEOMETRY_MATERIALS 1      // entries of the material table (0 = the base material)
 #endif
 
-#if defined(VERTEX_SHADER)
+#define VERTEX_TANGENT_FRAME 0
+#define VERTEX_BASE 1
+#include "vertex.glsl"
 
-uniform mat4 u_view_projection;   // the camera's, or the light's in the depth pass
-in vec3 in_position;              // displaced point, world
-in vec3 in_base;                  // the point before displacement (on the base mesh's triangles)
-in vec3 in_normal;                // the base surface's (smooth) normal there (unit)
-in vec2 in_uv;                    // the base surface's UV there
-out vec3 v_position;
-out vec3 v_base;
-out vec3 v_normal;
-out vec2 v_uv;
-
-void main() {
-    v_position = in_position;
-    v_base = in_base;
-    v_normal = in_normal;
-    v_uv = in_uv;
-    gl_Position = u_view_projection * vec4(in_position, 1.0);
-}
-
-#elif defined(FRAGMENT_SHADER)
+#if defined(FRAGMENT_SHADER)
 
 #if GEOMETRY_DEPTH_PASS
 
@@ -59,11 +43,6 @@ uniform float u_shadow_offset;    // world distance a point is moved along its n
 uniform vec3 u_mat_diffuse[GEOMETRY_MATERIALS];
 uniform vec3 u_mat_specular[GEOMETRY_MATERIALS];
 uniform float u_mat_shininess[GEOMETRY_MATERIALS];
-
-in vec3 v_position;
-in vec3 v_base;
-in vec3 v_normal;
-in vec2 v_uv;
 
 layout(location = 0) out vec4 o_color;     // linear RGB, alpha 1
 layout(location = 1) out vec4 o_hit;       // (0, eye distance [world], material index, 1)

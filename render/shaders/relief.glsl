@@ -22,30 +22,9 @@
 #define RELIEF_MATERIALS 1        // entries of the material table (0 = the base material)
 #endif
 
-#if defined(VERTEX_SHADER)
+#include "vertex.glsl"
 
-uniform mat4 u_view_projection;
-in vec3 in_position;
-in vec3 in_normal;
-in vec2 in_uv;
-in vec4 in_tangent;     // xyz unit tangent (dP/du direction), w handedness
-in vec2 in_uv_scale;    // world length of one texture unit along u, v
-out vec3 v_position;
-out vec3 v_normal;
-out vec2 v_uv;
-out vec4 v_tangent;
-out vec2 v_uv_scale;
-
-void main() {
-    v_position = in_position;
-    v_normal = in_normal;
-    v_uv = in_uv;
-    v_tangent = in_tangent;
-    v_uv_scale = in_uv_scale;
-    gl_Position = u_view_projection * vec4(in_position, 1.0);
-}
-
-#elif defined(FRAGMENT_SHADER)
+#if defined(FRAGMENT_SHADER)
 
 #include "shading.glsl"
 
@@ -57,12 +36,6 @@ uniform float u_h_min;          // deepest height of the map (<= 0)
 uniform vec3 u_mat_diffuse[RELIEF_MATERIALS];
 uniform vec3 u_mat_specular[RELIEF_MATERIALS];
 uniform float u_mat_shininess[RELIEF_MATERIALS];
-
-in vec3 v_position;
-in vec3 v_normal;
-in vec2 v_uv;
-in vec4 v_tangent;
-in vec2 v_uv_scale;
 
 layout(location = 0) out vec4 o_color;     // linear RGB, alpha 1
 layout(location = 1) out vec4 o_hit;       // (hit height h, eye distance, material index, 1)

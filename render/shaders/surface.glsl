@@ -4,33 +4,10 @@
 // detail along the view ray in texture space (detail.glsl) or shades the base surface.
 #include "config.glsl"
 
-#if defined(VERTEX_SHADER)
+#define VERTEX_CURVATURE 1
+#include "vertex.glsl"
 
-uniform mat4 u_view_projection;
-in vec3 in_position;
-in vec3 in_normal;
-in vec2 in_uv;
-in vec4 in_tangent;     // xyz unit tangent (dP/du direction), w handedness
-in vec2 in_uv_scale;    // world length of one texture unit along u, v
-in vec2 in_curvature;   // normal curvature along T, B (1 / world length)
-out vec3 v_position;
-out vec3 v_normal;
-out vec2 v_uv;
-out vec4 v_tangent;
-out vec2 v_uv_scale;
-out vec2 v_curvature;
-
-void main() {
-    v_position = in_position;
-    v_normal = in_normal;
-    v_uv = in_uv;
-    v_tangent = in_tangent;
-    v_uv_scale = in_uv_scale;
-    v_curvature = in_curvature;
-    gl_Position = u_view_projection * vec4(in_position, 1.0);
-}
-
-#elif defined(FRAGMENT_SHADER)
+#if defined(FRAGMENT_SHADER)
 
 #include "shading.glsl"
 
@@ -38,13 +15,6 @@ uniform vec3 u_eye;             // world camera position
 uniform vec3 u_base_diffuse;    // base material (paths.json base_material, else the mesh's)
 uniform vec3 u_base_specular;
 uniform float u_base_shininess;
-
-in vec3 v_position;
-in vec3 v_normal;
-in vec2 v_uv;
-in vec4 v_tangent;
-in vec2 v_uv_scale;
-in vec2 v_curvature;
 
 layout(location = 0) out vec4 o_color;     // linear RGB, alpha 1
 #if VARIANT_AOV

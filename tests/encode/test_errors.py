@@ -20,7 +20,9 @@ SAMPLES = Path(__file__).resolve().parents[2] / "samples"
 def test_every_stage_name_is_the_shared_class():
     from path_detail.cli import material_detail
     from path_detail.encode import encoder, exr, meshfile, paths, svg, worldpaths
-    from path_detail.render import bench_suite, camera, compare, context, geometry_baseline, mesh, program, turntable
+    from path_detail.render import camera, compare, context, mesh, program, turntable
+    from path_detail.render.baselines import geometry as geometry_baseline
+    from path_detail.render.bench import suite as bench_suite
     from path_detail.vectorize import heightfield, materials, pipeline
 
     for module in (paths, svg, worldpaths, meshfile, encoder, camera, compare, turntable, mesh, bench_suite,

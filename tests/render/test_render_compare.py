@@ -103,7 +103,7 @@ def test_turntable_rejects_unknown_outputs(methods, tmp_path):
 
 
 def test_geometry_baseline_builds_the_displaced_mesh(methods):
-    from path_detail.render.geometry_baseline import displaced_mesh
+    from path_detail.render.baselines.geometry import displaced_mesh
 
     maps = methods.maps(64)
     g = displaced_mesh(methods.mesh, maps, 32)
@@ -117,7 +117,7 @@ def test_geometry_baseline_shares_the_renderers_shading(methods):
     """Drawn in this process with the path renderer's lights: the flat base matches the reference to float
     rounding, shadows bring it closer, and at a close view its FLIP falls as its resolution rises. Any
     failure here fails the test (nothing is skipped: the baseline needs no VTK)."""
-    from path_detail.render.geometry_baseline import render_geometry
+    from path_detail.render.baselines.geometry import render_geometry
     from path_detail.render.renderer import RenderOptions
 
     cam = orbit_camera(methods.mesh.centre, methods.mesh.radius, (20.0, 55.0, 0.6), 35.0, methods.size)
@@ -139,7 +139,7 @@ def test_geometry_baseline_shares_the_renderers_shading(methods):
 def test_geometry_baseline_shades_a_curved_base_smooth(methods):
     """On the cylinder (48 flat sides) the base between the grooves shades as the path renderer's smooth
     base does, not as the base mesh's flat facets."""
-    from path_detail.render.geometry_baseline import render_geometry
+    from path_detail.render.baselines.geometry import render_geometry
 
     mesh = load_mesh(SAMPLES / "cylinder.obj")
     ms = MethodSet(mesh, methods.scene, methods.detail, (48, 48), map_cache=False)

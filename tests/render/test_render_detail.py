@@ -16,7 +16,7 @@ from path_detail.encode.solid import Solid
 from path_detail.render.camera import direction, orbit_camera
 from path_detail.render.detail import as_detail
 from path_detail.render.mesh import load_mesh
-from path_detail.render.reference_image import reference, shadowed
+from path_detail.render.reference.image import reference, shadowed
 from path_detail.render.renderer import Renderer, RenderOptions
 
 from helpers import line_path, scene_doc

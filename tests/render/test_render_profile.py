@@ -12,10 +12,10 @@ from typer.testing import CliRunner
 from path_detail.cli.main import app
 from path_detail.encode.encoder import encode_scene
 from path_detail.encode.paths import load_scene
+from path_detail.render.bench.profile import STAGES
 from path_detail.render.camera import orbit_camera
 from path_detail.render.detail import as_detail
 from path_detail.render.mesh import load_mesh
-from path_detail.render.profile import STAGES
 from path_detail.render.renderer import Renderer, RenderOptions
 
 from helpers import SAMPLES

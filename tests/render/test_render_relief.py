@@ -7,11 +7,7 @@ import pytest
 
 from path_detail.encode.encoder import encode_scene
 from path_detail.encode.paths import parse_scene
-from path_detail.render.camera import orbit_camera
-from path_detail.render.detail import as_detail
-from path_detail.render.mesh import Material, load_mesh
-from path_detail.render.program import ShaderError
-from path_detail.render.relief import (
+from path_detail.render.baselines.relief import (
     ReliefMaps,
     ReliefOptions,
     ReliefRenderer,
@@ -20,6 +16,10 @@ from path_detail.render.relief import (
     normals_from_height,
     relief_maps,
 )
+from path_detail.render.camera import orbit_camera
+from path_detail.render.detail import as_detail
+from path_detail.render.mesh import Material, load_mesh
+from path_detail.render.program import ShaderError
 from path_detail.render.renderer import Renderer
 
 from helpers import SAMPLES, line_path, scene_doc

@@ -1,4 +1,4 @@
-"""The shader's colour against the package's CPU reference (``render/reference.py``: a march through
+"""The shader's colour against the package's CPU reference (``render/reference/shading.py``: a march through
 ``encode.solid`` and the shading of docs/geometry.md), pixel by pixel, on the plane sample."""
 
 from __future__ import annotations
@@ -11,8 +11,8 @@ from path_detail.encode.paths import parse_scene
 from path_detail.render.camera import direction, orbit_camera
 from path_detail.render.detail import as_detail
 from path_detail.render.mesh import load_mesh
-from path_detail.render.reference import reference_solid, shade, shadowed, trace
-from path_detail.render.reference_image import plane_rays
+from path_detail.render.reference.image import plane_rays
+from path_detail.render.reference.shading import reference_solid, shade, shadowed, trace
 from path_detail.render.renderer import Renderer, RenderOptions
 
 from helpers import SAMPLES, line_path, scene_doc

@@ -14,7 +14,7 @@ from path_detail.encode.paths import parse_scene
 from path_detail.encode.solid import Solid
 from path_detail.render.detail import as_detail
 from path_detail.render.mesh import load_mesh
-from path_detail.render.reference_image import reference
+from path_detail.render.reference.image import reference
 from path_detail.render.renderer import Renderer, RenderOptions
 
 from helpers import line_path, scene_doc
