@@ -11,6 +11,15 @@ interior (pixels the mesh covers in every reference sample, eroded by one): ``--
 detail, not the mesh silhouette, which plain supersampling also smooths. The figure
 ``docs/images/aa-far.png`` puts point sampling, ``--aa`` and the reference side by side on a far view of
 the bricks (``render.compare``'s labelled composite).
+
+    python bench/aa_bench.py --sweep                # distance and grazing sweeps: bench/results/aa-sweep.*
+    python bench/aa_bench.py --sweep --quick        # the same at 64², fewer views (a smoke run)
+
+``--sweep`` (``bench/aa_sweep.py``): views 30,35,D for D = 1, 2, 4, 8, 16 bounding radii and 30,e,2 for
+e = 5, 10, 20, 40 degrees, sRGB RMSE (whole image, interior eroded by 2 px) against 64 spp for point
+sampling, ``--aa`` (and ``--aa`` with MSAA off), 4 and 16 spp and relief mapping 1024², with ms/frame,
+texture bytes and issue 14's Targets table; ``aa-sweep.png`` plots it. ``--report r.json`` writes what was
+run and where the outputs went. Bad options print one line and exit 2.
 """
 
 from __future__ import annotations
@@ -22,10 +31,12 @@ import sys
 import time
 from pathlib import Path
 
+import aa_sweep
 import numpy as np
 from rich.progress import Progress
 from scipy.ndimage import binary_erosion
 
+from path_detail.cli.common import atomic_output
 from path_detail.encode.tolerances import BENCH_VIEWS, DEFAULT_FOV, DEFAULT_LIGHT, REFERENCE_SAMPLES
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -48,17 +59,103 @@ METHODS = [("point", False, 1), ("--aa", True, 1), ("ss1", False, 1), ("ss2", Fa
            ("ss16", False, 16)]
 
 
-def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--size", type=int, default=128)
-    ap.add_argument("--frames", type=int, default=2)
-    ap.add_argument("--reference-samples", type=int, default=REFERENCE_SAMPLES)
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # one line and exit 2 (argparse prints the usage too)
+        fail(message)
+
+
+def fail(message: str) -> None:
+    print(f"error: {message}", file=sys.stderr)
+    raise SystemExit(2)
+
+
+def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
+    ap = _Parser(description=__doc__.splitlines()[0])
+    ap.add_argument("--size", type=int, default=None, help="Image side (default 128; --quick 64).")
+    ap.add_argument("--frames", type=int, default=None, help="Timed frames per method (default 2).")
+    ap.add_argument("--reference-samples", type=int, default=None, help=f"Default {REFERENCE_SAMPLES}.")
     ap.add_argument("-o", "--output", type=Path, default=ROOT / "bench" / "results")
     ap.add_argument("--figure", type=Path, default=ROOT / "docs" / "images" / "aa-far.png")
     ap.add_argument("--figure-size", type=int, default=256)
     ap.add_argument("--figure-only", action="store_true", help="Only the README figure (into the existing "
                     "aa.json / aa.md).")
-    args = ap.parse_args()
+    ap.add_argument("--sweep", action="store_true", help="The distance and grazing sweeps (aa-sweep.*).")
+    ap.add_argument("--quick", action="store_true", help="With --sweep: 64², D 1, 4, 16, elevations 10, 40, "
+                    "32 reference samples, one timed frame.")
+    ap.add_argument("--scenes", default=",".join(aa_sweep.DEFAULT_SCENES),
+                    help=f"With --sweep: comma-separated, of {', '.join(aa_sweep.SCENES)}.")
+    ap.add_argument("--report", type=Path, default=None, help="Write a JSON report of the run.")
+    args = ap.parse_args(argv)
+    for name, low, high in (("size", 16, 2048), ("frames", 0, 100), ("reference_samples", 4, 1024),
+                            ("figure_size", 16, 2048)):
+        v = getattr(args, name)
+        if v is not None and not low <= v <= high:
+            fail(f"--{name.replace('_', '-')} {v}: must be within [{low}, {high}]")
+    args.scene_list = tuple(s.strip() for s in args.scenes.split(",") if s.strip())
+    unknown = [s for s in args.scene_list if s not in aa_sweep.SCENES]
+    if unknown or not args.scene_list:
+        fail(f"--scenes {args.scenes!r}: choose among {', '.join(aa_sweep.SCENES)}")
+    if args.quick and not args.sweep:
+        fail("--quick goes with --sweep")
+    if args.sweep and args.figure_only:
+        fail("--sweep and --figure-only exclude each other")
+    for dest, option in ((args.output, "-o"), (args.report, "--report")):
+        if dest is not None and dest.exists() and (dest.is_dir() if option == "--report" else not dest.is_dir()):
+            fail(f"{option} {dest}: {'is a folder' if option == '--report' else 'is not a folder'}")
+    return args
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parse_args(argv)
+    try:
+        return sweep_main(args) if args.sweep else views_main(args)
+    except OSError as exc:
+        fail(f"{exc.filename or ''}: {exc.strerror or exc}".lstrip(": "))
+    return 2
+
+
+def sweep_main(args: argparse.Namespace) -> int:
+    settings = aa_sweep.SweepSettings.quick(args.scene_list) if args.quick else \
+        aa_sweep.SweepSettings(scenes=args.scene_list)
+    for name in ("size", "frames", "reference_samples"):
+        if getattr(args, name) is not None:
+            setattr(settings, name, getattr(args, name))
+    total = len(settings.scenes) * len(aa_sweep.views(settings))
+    with Progress() as progress:
+        task = progress.add_task("aa sweep", total=total)
+
+        done = [0]
+
+        def advance(what: str) -> None:  # called as each view starts
+            progress.update(task, description=f"aa sweep: {what}", completed=done[0])
+            done[0] += 1
+
+        res = aa_sweep.run_sweep(settings, advance)
+        progress.update(task, completed=total)
+    args.output.mkdir(parents=True, exist_ok=True)
+    stem = args.output / "aa-sweep"
+    md = aa_sweep.markdown(res)
+    with atomic_output(stem.with_suffix(".json")) as tmp:
+        tmp.write_text(json.dumps(res, indent=2) + "\n")
+    with atomic_output(stem.with_suffix(".md")) as tmp:
+        tmp.write_text(md)
+    with atomic_output(stem.with_suffix(".png")) as tmp:
+        aa_sweep.plot(res, tmp)
+    print(md)
+    if args.report is not None:
+        report = {"command": "aa_bench --sweep",
+                  "outputs": [str(stem.with_suffix(s)) for s in (".json", ".md", ".png")],
+                  "seconds": res["seconds"], "size": res["size"], "scenes": list(res["scenes"]),
+                  "targets": res["targets"]}
+        with atomic_output(args.report) as tmp:
+            tmp.write_text(json.dumps(report, indent=2) + "\n")
+    return 0
+
+
+def views_main(args: argparse.Namespace) -> int:
+    args.size = args.size or 128
+    args.frames = 2 if args.frames is None else args.frames
+    args.reference_samples = args.reference_samples or REFERENCE_SAMPLES
 
     from path_detail.render.camera import orbit_camera
     from path_detail.render.compare import MethodSet, compare, flip_error, psnr, write_comparison
@@ -115,14 +212,22 @@ def main() -> int:
         out = json.loads((args.output / "aa.json").read_text())
         out["figure"] = figure
     else:
-            out = {"gl_renderer": gl_renderer(ctx), "size": args.size, "reference_samples": args.reference_samples,
+        out = {"gl_renderer": gl_renderer(ctx), "size": args.size, "reference_samples": args.reference_samples,
                "frames": args.frames, "light": list(LIGHT), "views": VIEWS,
                "seconds": round(time.perf_counter() - t0, 1),
                "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()), "rows": rows, "figure": figure}
     args.output.mkdir(parents=True, exist_ok=True)
-    (args.output / "aa.json").write_text(json.dumps(out, indent=2) + "\n")
-    (args.output / "aa.md").write_text(markdown(out))
+    with atomic_output(args.output / "aa.json") as tmp:
+        tmp.write_text(json.dumps(out, indent=2) + "\n")
+    with atomic_output(args.output / "aa.md") as tmp:
+        tmp.write_text(markdown(out))
     print(markdown(out))
+    if args.report is not None:
+        report = {"command": "aa_bench", "outputs": [str(args.output / "aa.json"), str(args.output / "aa.md"),
+                                                     str(args.figure)],
+                  "seconds": round(time.perf_counter() - t0, 1), "figure": figure}
+        with atomic_output(args.report) as tmp:
+            tmp.write_text(json.dumps(report, indent=2) + "\n")
     return 0
 
 
