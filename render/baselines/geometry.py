@@ -1,6 +1,6 @@
 """The geometry baseline: the relief height map tessellated into a displaced mesh, drawn as real triangles.
 
-Intended CLI: ``path-detail render model.obj --compare geometry512`` (see ``render/compare.py``).
+Drawn by ``path-detail render model.obj --compare geometry`` (``render/compare.py``) and the bench.
 
 The mesh (:func:`displaced_mesh`, numpy + trimesh): every triangle of the base mesh subdivided
 (midpoints; UVs, normals and UV scales interpolated) until its UV edges are at most ``1 / density``, each
