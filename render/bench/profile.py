@@ -25,6 +25,8 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from path_detail.encode.tolerances import BENCH_VIEWS, DEFAULT_FOV
+
 from ..camera import orbit_camera
 from ..compare import MethodSet
 from ..context import get_context, gl_renderer
@@ -54,9 +56,7 @@ PROFILE_SCENES = (*DEFAULT_SCENES, "sphere.obj")
 @dataclass
 class ProfileConfig:
     size: int = 256
-    views: dict[str, tuple[float, float, float]] = field(default_factory=lambda: {
-        "close": (20.0, 55.0, 0.55), "middle": (30.0, 40.0, 1.5), "far": (30.0, 35.0, 5.0),
-        "grazing": (30.0, 8.0, 1.5)})
+    views: dict[str, tuple[float, float, float]] = field(default_factory=lambda: dict(BENCH_VIEWS))
     frames: int = 3
     warmup: int = 1
     relief: bool = True
@@ -92,7 +92,7 @@ def run_profile(scenes: list[str | Path], cfg: ProfileConfig, out_dir: str | Pat
         for view_name, view in cfg.views.items():
             if progress is not None:
                 progress(f"{sc.name}: {view_name}", total)
-            cam = orbit_camera(sc.mesh.centre, sc.mesh.radius, view, 35.0, size)
+            cam = orbit_camera(sc.mesh.centre, sc.mesh.radius, view, DEFAULT_FOV, size)
             ms = {label: r.time(cam, LIGHT, frames=cfg.frames, warmup=cfg.warmup).ms_per_frame
                   for label, r in renderers.items()}
             covered = float((renderers["+ AOVs"].render(cam, LIGHT).hit[..., 3] > 0).mean())
