@@ -15,6 +15,8 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from . import tolerances as tol
+from .kernel import curves
+from .kernel.perturb import max_scale
 from .paths import Line, Profile, Scene
 
 # relation kinds and sides, as stored in the element flags (docs/format.md; values in encode/tolerances.py)
@@ -84,55 +86,6 @@ class Elements:
         return int(self.quad.shape[0])
 
 
-# --- curve helpers ---------------------------------------------------------------------------------
-
-
-def bezier(p: np.ndarray, t: np.ndarray | float) -> np.ndarray:
-    """Point(s) of the quadratic Bézier ``p`` (3, 2) at ``t``."""
-    t = np.asarray(t, dtype=np.float64)[..., None]
-    return (1 - t) ** 2 * p[0] + 2 * (1 - t) * t * p[1] + t**2 * p[2]
-
-
-def bezier_tangent(p: np.ndarray, t: float) -> np.ndarray:
-    """Unit tangent of the quadratic ``p`` at ``t``; falls back to the chord when the derivative vanishes."""
-    d = 2 * (1 - t) * (p[1] - p[0]) + 2 * t * (p[2] - p[1])
-    n = float(np.hypot(*d))
-    if n <= 1e-14:
-        d = p[2] - p[0]
-        n = float(np.hypot(*d))
-    return d / n
-
-
-def arc_length(p: np.ndarray, quad: bool) -> float:
-    if not quad:
-        return float(np.hypot(*(p[2] - p[0])))
-    t = np.linspace(0.0, 1.0, 65)
-    pts = bezier(p, t)
-    return float(np.sum(np.hypot(*np.diff(pts, axis=0).T)))
-
-
-def closest_on_element(p: np.ndarray, quad: bool, x: np.ndarray) -> tuple[float, float]:
-    """``(t*, distance)`` of the closest point of the element to ``x`` (2,), t* clamped to [0, 1]."""
-    if not quad:
-        d = p[2] - p[0]
-        den = float(d @ d)
-        t = 0.0 if den <= 0 else float(np.clip((x - p[0]) @ d / den, 0.0, 1.0))
-        return t, float(np.hypot(*(p[0] + t * d - x)))
-    ts = np.linspace(0.0, 1.0, 33)
-    dist = np.hypot(*(bezier(p, ts) - x).T)
-    t = float(ts[int(np.argmin(dist))])
-    for _ in range(8):  # Newton on (B(t) - x) . B'(t) = 0
-        b = bezier(p, t)
-        d1 = 2 * (1 - t) * (p[1] - p[0]) + 2 * t * (p[2] - p[1])
-        d2 = 2 * (p[2] - 2 * p[1] + p[0])
-        f = (b - x) @ d1
-        fp = d1 @ d1 + (b - x) @ d2
-        if abs(fp) < 1e-18:
-            break
-        t = float(np.clip(t - f / fp, 0.0, 1.0))
-    return t, float(np.hypot(*(bezier(p, t) - x)))
-
-
 # --- profiles --------------------------------------------------------------------------------------
 
 
@@ -167,113 +120,13 @@ def end_profile(pts: np.ndarray) -> np.ndarray | None:
     return q_arr
 
 
-def perturbation_max(pert: dict | None) -> float:
-    """Largest scale the perturbation reaches (1 without one)."""
-    if pert is None:
-        return 1.0
-    if pert["kind"] == "taper":
-        return max(pert["start"], pert["end"])
-    if pert["kind"] == "sine":
-        return 1.0 + pert["amplitude"]
-    return max(pert["values"])
-
-
-# --- vectorized forms (bit for bit the scalar helpers above, one row per element) -------------------
-
-
-def _dot2(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Row-wise ``a[i] @ b[i]`` of (m, 2) arrays, bit for bit numpy's 1-D ``@`` (which goes through BLAS
-    ``ddot`` and may fuse the multiply-add): a stacked ``matmul`` of 1×2 by 2×1 takes the same path."""
-    return np.matmul(a[:, None, :], b[:, :, None])[:, 0, 0]
-
-
-def _bezier_rows(p: np.ndarray, t: np.ndarray) -> np.ndarray:
-    """``bezier(p[i], t[i])`` for (m, 3, 2) ``p`` and (m,) ``t``."""
-    t = t[:, None]
-    return (1 - t) ** 2 * p[:, 0] + 2 * (1 - t) * t * p[:, 1] + t**2 * p[:, 2]
-
-
-def _tangent_rows(p: np.ndarray, t: np.ndarray) -> np.ndarray:
-    """``bezier_tangent(p[i], t[i])``."""
-    tt = t[:, None]
-    d = 2 * (1 - tt) * (p[:, 1] - p[:, 0]) + 2 * tt * (p[:, 2] - p[:, 1])
-    n = np.hypot(d[:, 0], d[:, 1])
-    small = n <= 1e-14
-    if small.any():
-        chord = p[:, 2] - p[:, 0]
-        d = np.where(small[:, None], chord, d)
-        n = np.where(small, np.hypot(chord[:, 0], chord[:, 1]), n)
-    return d / n[:, None]
-
-
-def _line_dirs(p: np.ndarray) -> np.ndarray:
-    """Unit direction ``(b - a) / |b - a|`` of each row taken as a line."""
-    d = p[:, 2] - p[:, 0]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        return d / np.hypot(d[:, 0], d[:, 1])[:, None]
-
-
-def _arc_lengths(p: np.ndarray, quad: np.ndarray) -> np.ndarray:
-    """``arc_length(p[i], quad[i])`` for every row."""
-    d = p[:, 2] - p[:, 0]
-    out = np.hypot(d[:, 0], d[:, 1])
-    qi = np.flatnonzero(quad)
-    t = np.linspace(0.0, 1.0, 65)[:, None]
-    for s in range(0, len(qi), 8192):
-        q = p[qi[s : s + 8192]]
-        pts = (1 - t) ** 2 * q[:, None, 0] + 2 * (1 - t) * t * q[:, None, 1] + t**2 * q[:, None, 2]
-        dd = np.diff(pts, axis=1)
-        out[qi[s : s + 8192]] = np.sum(np.hypot(dd[..., 0], dd[..., 1]), axis=1)  # pairwise per row, as 1-D
-    return out
+# --- element frames (rows of Elements) -----------------------------------------------------------
 
 
 def _end_tangents(els: Elements, e: np.ndarray, end: np.ndarray) -> np.ndarray:
     """Unit tangents ``(k, 2)`` of elements ``e`` at their start (``end`` 0) or end (1), in the direction of
     travel."""
-    out = _line_dirs(els.p[e])
-    q = els.quad[e]
-    if q.any():
-        out[q] = _tangent_rows(els.p[e[q]], end[q].astype(np.float64))
-    return out
-
-
-def _closest_rows(p: np.ndarray, quad: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """``closest_on_element(p[i], quad[i], x[i])`` for every row: ``(t*, distance)``."""
-    m = len(p)
-    t = np.zeros(m)
-    dist = np.zeros(m)
-    li = np.flatnonzero(~quad)
-    if len(li):
-        pl, xl = p[li], x[li]
-        d = pl[:, 2] - pl[:, 0]
-        den = _dot2(d, d)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            tl = np.where(den <= 0, 0.0, np.clip(_dot2(xl - pl[:, 0], d) / den, 0.0, 1.0))
-        r = pl[:, 0] + tl[:, None] * d - xl
-        t[li], dist[li] = tl, np.hypot(r[:, 0], r[:, 1])
-    qi = np.flatnonzero(quad)
-    if len(qi):
-        pq, xq = p[qi], x[qi]
-        ts = np.linspace(0.0, 1.0, 33)[:, None]
-        pts = (1 - ts) ** 2 * pq[:, None, 0] + 2 * (1 - ts) * ts * pq[:, None, 1] + ts**2 * pq[:, None, 2]
-        r = pts - xq[:, None, :]
-        tq = ts[np.argmin(np.hypot(r[..., 0], r[..., 1]), axis=1), 0]
-        d2 = 2 * (pq[:, 2] - 2 * pq[:, 1] + pq[:, 0])
-        live = np.ones(len(qi), dtype=bool)
-        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-            for _ in range(8):  # Newton on (B(t) - x) . B'(t) = 0
-                tt = tq[:, None]
-                b = _bezier_rows(pq, tq)
-                d1 = 2 * (1 - tt) * (pq[:, 1] - pq[:, 0]) + 2 * tt * (pq[:, 2] - pq[:, 1])
-                f = _dot2(b - xq, d1)
-                fp = _dot2(d1, d1) + _dot2(b - xq, d2)
-                live &= ~(np.abs(fp) < 1e-18)
-                if not live.any():
-                    break
-                tq = np.where(live, np.clip(tq - f / fp, 0.0, 1.0), tq)
-        r = _bezier_rows(pq, tq) - xq
-        t[qi], dist[qi] = tq, np.hypot(r[:, 0], r[:, 1])
-    return t, dist
+    return curves.tangent(els.p[e], els.quad[e], end.astype(np.float64))
 
 
 # --- flattening ------------------------------------------------------------------------------------
@@ -341,7 +194,7 @@ def flatten(scene: Scene) -> Elements:
         stats["collinear_quads_as_lines"] = int(flat.sum())
         quad[qi[flat]] = False
     p = np.stack([A, np.where(quad[:, None], C, 0.5 * (A + B)), B], axis=1)
-    lengths = _arc_lengths(p, quad).tolist()
+    lengths = curves.lengths(p, quad).tolist()
     s0 = np.empty(n)
     s1 = np.empty(n)
     i = 0
@@ -371,30 +224,16 @@ def flatten(scene: Scene) -> Elements:
     return els
 
 
-def _collinear_inside(a: np.ndarray, c: np.ndarray, b: np.ndarray) -> bool:
-    d = b - a
-    L = float(np.hypot(*d))
-    if L <= tol.ZERO_LENGTH:
-        return False
-    off = abs(float(d[0] * (c - a)[1] - d[1] * (c - a)[0])) / L
-    t = float((c - a) @ d) / (L * L)
-    return off <= tol.COLLINEAR_EPS and 0.0 <= t <= 1.0
-
-
 def _collinear_rows(a: np.ndarray, c: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """``_collinear_inside`` of every row."""
-    d = b - a
-    L = np.hypot(d[:, 0], d[:, 1])
-    ca = c - a
-    with np.errstate(divide="ignore", invalid="ignore"):
-        off = np.abs(d[:, 0] * ca[:, 1] - d[:, 1] * ca[:, 0]) / L
-        t = _dot2(ca, d) / (L * L)
+    """Rows whose control point ``c`` lies within ``COLLINEAR_EPS`` of the chord ``a``–``b`` and between its
+    ends (a quadratic stored as a line)."""
+    L, off, t = curves.control_offset(np.stack([a, c, b], axis=1))
     return (L > tol.ZERO_LENGTH) & (off <= tol.COLLINEAR_EPS) & (0.0 <= t) & (t <= 1.0)
 
 
 def _pert_scales(els: Elements) -> np.ndarray:
     """Largest perturbation scale of every element (1 without one)."""
-    pm = np.array([perturbation_max(pt) for pt in els.perturbations] + [1.0], dtype=np.float64)
+    pm = np.array([max_scale(pt) for pt in els.perturbations] + [1.0], dtype=np.float64)
     return pm[els.perturbation]  # index -1 (none) is the trailing 1.0
 
 
@@ -408,10 +247,6 @@ def _update_bounds(els: Elements) -> None:
     els.extent = ext[els.profile] * scale
     els.max_h = hi[els.profile] * scale
     els.min_h = lo[els.profile] * scale
-
-
-def _cross(a: np.ndarray, b: np.ndarray) -> float:
-    return float(a[0] * b[1] - a[1] * b[0])
 
 
 def _find_relations(els: Elements, scene: Scene, path_elems: list[list[int]]) -> None:
@@ -429,7 +264,7 @@ def _find_relations(els: Elements, scene: Scene, path_elems: list[list[int]]) ->
         ta = _end_tangents(els, pa[:, 0], np.ones(len(pa), dtype=np.int64))
         tb = _end_tangents(els, pa[:, 1], np.zeros(len(pa), dtype=np.int64))
         cross = (ta[:, 0] * tb[:, 1] - ta[:, 1] * tb[:, 0]).tolist()
-        dot = _dot2(ta, tb).tolist()
+        dot = curves.dot_rows(ta, tb).tolist()
         ext = els.extent
         pend = els.p[:, 2]
         for (a, b), c, d in zip(pairs, cross, dot, strict=True):
@@ -495,26 +330,12 @@ def _find_relations(els: Elements, scene: Scene, path_elems: list[list[int]]) ->
     els.relations = rel
 
 
-def _side_of(els: Elements, b: int, x: np.ndarray) -> tuple[float, float, float]:
-    """``(t*, distance, signed offset)`` of ``x`` relative to element ``b`` (offset > 0: left)."""
-    t, dist = closest_on_element(els.p[b], bool(els.quad[b]), x)
-    tan = bezier_tangent(els.p[b], t) if els.quad[b] else (els.p[b][2] - els.p[b][0]) / np.hypot(
-        *(els.p[b][2] - els.p[b][0]))
-    pt = bezier(els.p[b], t) if els.quad[b] else els.p[b][0] + t * (els.p[b][2] - els.p[b][0])
-    return t, dist, _cross(tan, x - pt)
-
-
 def _side_rows(els: Elements, b: np.ndarray, x: np.ndarray) -> np.ndarray:
-    """The signed offset of ``_side_of(els, b[i], x[i])``."""
+    """Signed offset of each point ``x[i]`` from element ``b[i]`` at its closest point (> 0: left)."""
     p, q = els.p[b], els.quad[b]
-    t, _ = _closest_rows(p, q, x)
-    tan = _line_dirs(p)
-    d = p[:, 2] - p[:, 0]
-    pt = p[:, 0] + t[:, None] * d
-    if q.any():
-        tan[q] = _tangent_rows(p[q], t[q])
-        pt[q] = _bezier_rows(p[q], t[q])
-    r = x - pt
+    t, _ = curves.nearest(p, q, x)
+    tan = curves.tangent(p, q, t)
+    r = x - curves.point(p, q, t)
     return tan[:, 0] * r[:, 1] - tan[:, 1] * r[:, 0]
 
 
@@ -527,16 +348,14 @@ class _CentrelineIndex:
         if n == 0:
             self.tree, self.owner = None, np.zeros(0, dtype=np.int64)
             return
-        lengths = _arc_lengths(els.p, els.quad)
+        lengths = curves.lengths(els.p, els.quad)
         counts = np.maximum(2, np.ceil(lengths / self.spacing).astype(np.int64) + 1)
         self.owner = np.repeat(np.arange(n), counts)
         starts = np.cumsum(counts) - counts
         t = (np.arange(counts.sum()) - np.repeat(starts, counts)) / np.repeat(counts - 1, counts)
         p = els.p[self.owner]
         q = els.quad[self.owner][:, None]
-        lin = p[:, 0] + t[:, None] * (p[:, 2] - p[:, 0])
-        bez = (1 - t)[:, None] ** 2 * p[:, 0] + (2 * (1 - t) * t)[:, None] * p[:, 1] + (t**2)[:, None] * p[:, 2]
-        self.tree = cKDTree(np.where(q, bez, lin))
+        self.tree = cKDTree(np.where(q, curves.quad_point(p, t), curves.line_point(p, t)))
         self.max_reach = float(tol.T_JUNCTION_FRACTION * els.extent.max()) + self.spacing
 
     def near_many(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -576,7 +395,7 @@ def _through_elements(
     row, b = row[keep], b[keep]
     if len(row) == 0:
         return out
-    t, dist = _closest_rows(els.p[b], els.quad[b], x_all[row])
+    t, dist = curves.nearest(els.p[b], els.quad[b], x_all[row])
     limit = tol.T_JUNCTION_FRACTION * els.extent[b]
     keep = ~(dist > limit) & ~(((t <= 0.0) & free0[b]) | ((t >= 1.0) & free1[b]))
     row, b, dist, limit = row[keep], b[keep], dist[keep], limit[keep]

@@ -13,9 +13,10 @@ from pathlib import Path
 import numpy as np
 
 from . import tolerances as tol
-from .elements import Elements, _arc_lengths, flatten
+from .elements import Elements, flatten
 from .exr import Encoded
 from .grid import auto_resolution, chords, cover
+from .kernel import curves
 from .pack import pack
 from .paths import InputError, LoadedScene, Scene, load_scene
 from .priorities import order_cells
@@ -84,7 +85,7 @@ def encode_scene(
     real = ~els.cap
     size = parse_grid(grid)
     if size is None:
-        lengths = _arc_lengths(els.p[real], els.quad[real])  # arc_length of each, vectorized
+        lengths = curves.lengths(els.p[real], els.quad[real])
         n = auto_resolution(els.extent[real], lengths)
         size = (n, n)
     nu, nv = size

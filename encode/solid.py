@@ -15,12 +15,12 @@ Coordinates: texture space, ``X = (u, v)`` with v up, heights ``h`` in texture u
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from .elements import CAP, CORNER, TJUNCTION, Elements, flatten
+from .kernel import curves, perturb
 from .paths import Scene
 from .tolerances import SOLID_MOUTH_EPS as _EPS_H
 
@@ -58,66 +58,25 @@ def profile_regions(poly: np.ndarray, x: np.ndarray, h: np.ndarray) -> tuple[np.
 # --- element frames ---------------------------------------------------------------------------------
 
 
-def _quad_closest(p: np.ndarray, X: np.ndarray) -> np.ndarray:
-    """Clamped parameter of the closest point of quadratic ``p`` (3, 2) to points ``X`` (N, 2)."""
-    p0, p1, p2 = p
-    a = p0 - 2 * p1 + p2
-    b = p1 - p0
-    best_t = np.zeros(len(X))
-    best_d = np.full(len(X), np.inf)
-    for t0 in (0.0, 0.25, 0.5, 0.75, 1.0):
-        t = np.full(len(X), t0)
-        for _ in range(12):
-            c = (1 - t)[:, None] ** 2 * p0 + (2 * (1 - t) * t)[:, None] * p1 + (t**2)[:, None] * p2
-            d1 = 2 * (b + t[:, None] * a)
-            r = c - X
-            f = (r * d1).sum(1)
-            fp = (d1 * d1).sum(1) + 2 * (r * a).sum(1)
-            step = np.where(np.abs(fp) > 1e-30, f / np.where(np.abs(fp) > 1e-30, fp, 1.0), 0.0)
-            t = np.clip(t - step, 0.0, 1.0)
-        c = (1 - t)[:, None] ** 2 * p0 + (2 * (1 - t) * t)[:, None] * p1 + (t**2)[:, None] * p2
-        d = np.hypot(*(c - X).T)
-        better = d < best_d
-        best_t = np.where(better, t, best_t)
-        best_d = np.where(better, d, best_d)
-    return best_t
-
-
 def _curve(p: np.ndarray, quad: bool, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Points (N, 2) and unit tangents (N, 2) at parameters ``t``."""
+    """Points (N, 2) and unit tangents (N, 2) of one element at parameters ``t``."""
     if not quad:
-        d = p[2] - p[0]
-        return p[0] + t[:, None] * d, np.broadcast_to(d / np.hypot(*d), (len(t), 2))
-    c = (1 - t)[:, None] ** 2 * p[0] + (2 * (1 - t) * t)[:, None] * p[1] + (t**2)[:, None] * p[2]
-    d1 = 2 * (1 - t)[:, None] * (p[1] - p[0]) + 2 * t[:, None] * (p[2] - p[1])
-    n = np.hypot(*d1.T)
-    chord = (p[2] - p[0]) / max(float(np.hypot(*(p[2] - p[0]))), 1e-300)
-    tan = np.where(n[:, None] > 1e-14, d1 / np.where(n > 1e-14, n, 1.0)[:, None], chord)
-    return c, tan
+        return curves.line_point(p, t), np.broadcast_to(curves.line_direction(p), (len(t), 2))
+    return curves.quad_point(p, t), curves.quad_tangent(p, t)
+
+
+def _closest(p: np.ndarray, quad: bool, X: np.ndarray) -> np.ndarray:
+    """Clamped parameter (N,) of the point of one element closest to each of ``X`` (N, 2)."""
+    if quad:
+        return curves.quad_nearest(p, X, steps=12)[0]
+    return curves.line_nearest(p, X)[0]
 
 
 def _arc_length_to(p: np.ndarray, quad: bool, t: np.ndarray) -> np.ndarray:
-    """Arc length from the element's start to parameter ``t`` (Gauss-Legendre, 8 nodes)."""
+    """Arc length from the element's start to parameter ``t``."""
     if not quad:
         return t * float(np.hypot(*(p[2] - p[0])))
-    xg, wg = np.polynomial.legendre.leggauss(8)
-    tau = 0.5 * (xg[None, :] + 1) * t[:, None]
-    d1 = 2 * (1 - tau)[..., None] * (p[1] - p[0]) + 2 * tau[..., None] * (p[2] - p[1])
-    return 0.5 * t * (np.hypot(d1[..., 0], d1[..., 1]) * wg).sum(1)
-
-
-def perturbation_scale(pert: dict | None, s: np.ndarray) -> np.ndarray:
-    """``σ(s)`` of docs/format.md for arc lengths ``s``."""
-    if pert is None:
-        return np.ones_like(s)
-    if pert["kind"] == "taper":
-        L = max(pert["length"], 1e-300)
-        return pert["start"] + (pert["end"] - pert["start"]) * np.clip(s / L, 0.0, 1.0)
-    if pert["kind"] == "sine":
-        return 1.0 + pert["amplitude"] * np.sin(2 * math.pi * s / pert["period"] + pert["phase"])
-    vals = np.asarray(pert["values"], dtype=np.float64)
-    L = max(pert["length"], 1e-300)
-    return np.interp(np.clip(s / L, 0.0, 1.0) * (len(vals) - 1), np.arange(len(vals)), vals)
+    return curves.quad_length_to(p, t)
 
 
 # --- the solid ---------------------------------------------------------------------------------------
@@ -190,10 +149,7 @@ class Solid:
             elif r.kind == TJUNCTION:
                 b = r.b
                 bq = bool(els.quad[b])
-                tb = _quad_closest(els.p[b], pt[None])[0] if bq else float(np.clip(
-                    (pt - els.p[b][0]) @ (els.p[b][2] - els.p[b][0]) / max(float(
-                        (els.p[b][2] - els.p[b][0]) @ (els.p[b][2] - els.p[b][0])), 1e-300), 0, 1))
-                cb, btan = _curve(els.p[b], bq, np.array([tb]))
+                cb, btan = _curve(els.p[b], bq, _closest(els.p[b], bq, pt[None]))
                 nb = np.array([-btan[0][1], btan[0][0]])
                 inner = pt - out * max(float(els.extent[e]), 1e-6)
                 keep = nb if (inner - cb[0]) @ nb < 0 else -nb
@@ -206,17 +162,13 @@ class Solid:
         """Everything about points ``X`` (N, 2) relative to element ``e`` that does not depend on height."""
         els = self.els
         p, quad = els.p[e], bool(els.quad[e])
-        if quad:
-            t = _quad_closest(p, X)
-        else:
-            d = p[2] - p[0]
-            t = np.clip((X - p[0]) @ d / max(float(d @ d), 1e-300), 0.0, 1.0)
+        t = _closest(p, quad, X)
         c, tan = _curve(p, quad, t)
         rel = X - c
         lat = rel[:, 0] * -tan[:, 1] + rel[:, 1] * tan[:, 0]
         s = els.s0[e] + _arc_length_to(p, quad, t)
         k = int(els.perturbation[e])
-        sigma = perturbation_scale(els.perturbations[k] if k >= 0 else None, s)
+        sigma = perturb.scale(els.perturbations[k] if k >= 0 else None, s)
         ok = sigma > 1e-12
         keep = ok.copy()
         caps = []

@@ -23,6 +23,8 @@ from typing import Any
 import numpy as np
 
 from . import tolerances as tol
+from .kernel.colour import srgb_to_linear
+from .kernel.curves import arc_to_quads, cubic_to_quads
 from .paths import FORMAT, VERSION, InputError, LoadedScene, parse_scene
 
 SVG_NS = "http://www.w3.org/2000/svg"
@@ -295,7 +297,10 @@ class _Reader:
                 if capped:
                     self.warnings.append(f"{self.source}: {where}: a cubic needs over {tol.SVG_MAX_PIECES} quadratics")
             else:  # "A": (rx, ry, phi_deg, large, sweep, p0, p1)
-                quads, capped = _arc_to_quads(seg[1:], m, self.tol)
+                try:
+                    quads, capped = arc_to_quads(seg[1:], m, self.tol)
+                except ValueError as exc:
+                    raise _Bad(f"d: {exc}") from None
                 out += [{"kind": "quad", "ctrl": _pt(c), "to": _pt(p)} for c, p in quads]
                 if quads:
                     out[-1]["to"] = _uv(m, seg[7])
@@ -304,83 +309,6 @@ class _Reader:
             if out:
                 cur = out[-1]["to"]
         return out
-
-
-# --- curves ----------------------------------------------------------------------------------------
-
-
-def cubic_to_quads(p0, c1, c2, p3, tolerance: float) -> tuple[list[tuple[np.ndarray, np.ndarray]], bool]:
-    """Quadratics ``[(ctrl, to), …]`` within ``tolerance`` of the cubic ``p0 c1 c2 p3`` (each ``(2,)``).
-
-    The cubic is cut into ``n`` equal parameter steps and each piece replaced by its midpoint quadratic;
-    the parametric distance is at most ``sqrt(3)/36 |p3 - 3c2 + 3c1 - p0| / n^3``. Returns the pieces
-    and whether ``n`` was capped at ``tol.SVG_MAX_PIECES`` (the bound then exceeds ``tolerance``).
-    """
-    p = [np.asarray(v, dtype=float) for v in (p0, c1, c2, p3)]
-    err = math.sqrt(3) / 36 * float(np.linalg.norm(p[3] - 3 * p[2] + 3 * p[1] - p[0]))
-    n = max(1, math.ceil((err / tolerance) ** (1 / 3) - 1e-9))
-    while err / n**3 > tolerance:
-        n += 1
-    capped = n > tol.SVG_MAX_PIECES
-    n = min(n, tol.SVG_MAX_PIECES)
-    out = []
-    for i in range(n):
-        a, b = i / n, (i + 1) / n
-        q0, q1, q2, q3 = (_blossom(p, *ts) for ts in ((a, a, a), (a, a, b), (a, b, b), (b, b, b)))
-        out.append(((3 * (q1 + q2) - q0 - q3) / 4, q3))
-    return out, capped
-
-
-def _blossom(p: list[np.ndarray], t1: float, t2: float, t3: float) -> np.ndarray:
-    a = [(1 - t1) * p[i] + t1 * p[i + 1] for i in range(3)]
-    b = [(1 - t2) * a[i] + t2 * a[i + 1] for i in range(2)]
-    return (1 - t3) * b[0] + t3 * b[1]
-
-
-def _arc_to_quads(arc, m: np.ndarray, tolerance: float) -> tuple[list[tuple[np.ndarray, np.ndarray]], bool]:
-    """An SVG endpoint arc (user space) as quadratics in UV (``m`` maps user space to UV)."""
-    rx, ry, phi, large, sweep, (x1, y1), (x2, y2) = arc
-    cphi, sphi = math.cos(math.radians(phi)), math.sin(math.radians(phi))
-    dx, dy = (x1 - x2) / 2, (y1 - y2) / 2
-    xp, yp = cphi * dx + sphi * dy, -sphi * dx + cphi * dy
-    lam = math.hypot(xp / rx, yp / ry) ** 2 if min(rx, ry) > 1e-150 else math.inf
-    if lam >= 1:  # radii too small: scaled up until the ellipse just fits (overflow-safe form)
-        rx, ry = math.hypot(xp, yp * (rx / ry)), math.hypot(xp * (ry / rx), yp)
-        coef = 0.0
-    else:
-        coef = math.sqrt((1 - lam) / lam)
-    if large == sweep:
-        coef = -coef
-    cxp, cyp = coef * rx * yp / ry, -coef * ry * xp / rx
-    center = np.array([cphi * cxp - sphi * cyp + (x1 + x2) / 2, sphi * cxp + cphi * cyp + (y1 + y2) / 2])
-    th1 = math.atan2((yp - cyp) / ry, (xp - cxp) / rx)
-    dth = math.atan2((-yp - cyp) / ry, (-xp - cxp) / rx) - th1
-    if sweep and dth < 0:
-        dth += 2 * math.pi
-    elif not sweep and dth > 0:
-        dth -= 2 * math.pi
-    ell = np.array([[cphi, -sphi], [sphi, cphi]]) @ np.diag([rx, ry])  # unit circle -> user space
-    sigma = float(np.linalg.norm(m[:2, :2] @ ell, 2))  # its largest stretch into UV
-    if not sigma < tol.SVG_FAR:
-        raise _Bad("d: arc radii far too large for the tile")
-    n = max(1, math.ceil(abs(dth) / (math.pi / 2)))
-    while n <= tol.SVG_MAX_PIECES and sigma * _arc_error(abs(dth) / (2 * n)) > tolerance:
-        n = max(n + 1, int(n * 1.2))
-    capped = n > tol.SVG_MAX_PIECES
-    n = min(n, tol.SVG_MAX_PIECES)
-    half = dth / (2 * n)
-    out = []
-    for i in range(1, n + 1):
-        mid, end = th1 + (2 * i - 1) * half, th1 + 2 * i * half
-        ctrl = center + ell @ (np.array([math.cos(mid), math.sin(mid)]) / math.cos(half))
-        to = center + ell @ np.array([math.cos(end), math.sin(end)])
-        out.append(((m @ [*ctrl, 1.0])[:2], (m @ [*to, 1.0])[:2]))
-    return out, capped
-
-
-def _arc_error(a: float) -> float:
-    """Radial error of the quadratic through a unit circular arc of half-angle ``a`` (at ``t = 0.5``)."""
-    return (math.cos(a) + 1 / math.cos(a)) / 2 - 1
 
 
 # --- path data -------------------------------------------------------------------------------------
@@ -674,7 +602,7 @@ def _material(raw: str | None) -> tuple[str, dict[str, Any]] | None:
     if len(hx) == 3:
         hx = "".join(c * 2 for c in hx)
     srgb = [int(hx[i : i + 2], 16) / 255 for i in (0, 2, 4)]
-    linear = [c / 12.92 if c <= 0.04045 else ((c + 0.055) / 1.055) ** 2.4 for c in srgb]
+    linear = [float(srgb_to_linear(c)) for c in srgb]  # one at a time: bit for bit the scalar power
     return f"#{hx}", {"diffuse": linear}
 
 

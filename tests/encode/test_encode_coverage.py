@@ -11,9 +11,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from path_detail.encode.decode import decode
-from path_detail.encode.elements import bezier
 from path_detail.encode.encoder import encode_scene
 from path_detail.encode.grid import rect_segment_distance
+from path_detail.encode.kernel.curves import quad_point as bezier
 from path_detail.encode.paths import parse_scene
 
 coord = st.floats(-0.2, 1.2, allow_nan=False)

@@ -21,28 +21,78 @@ from path_detail.encode import grid as grid_mod
 from path_detail.encode import pack as pack_mod
 from path_detail.encode import priorities as prio
 from path_detail.encode.decode import decode
-from path_detail.encode.elements import (
-    CAP,
-    CORNER,
-    TJUNCTION,
-    Relation,
-    _arc_lengths,
-    _closest_rows,
-    _collinear_inside,
-    _collinear_rows,
-    _side_of,
-    _side_rows,
-    _tangent_rows,
-    arc_length,
-    bezier_tangent,
-    closest_on_element,
-)
+from path_detail.encode.elements import CAP, CORNER, TJUNCTION, Relation, _collinear_rows, _side_rows
 from path_detail.encode.encoder import encode_scene
 from path_detail.encode.grid import rect_segment_distance
+from path_detail.encode.kernel.curves import lengths as _arc_lengths
+from path_detail.encode.kernel.curves import nearest as _closest_rows
+from path_detail.encode.kernel.curves import quad_tangent as _tangent_rows
 from path_detail.encode.paths import parse_scene
-from path_detail.encode.tolerances import COVERAGE_CHORDS
+from path_detail.encode.tolerances import COLLINEAR_EPS, COVERAGE_CHORDS, ZERO_LENGTH
 
 from helpers import scene_doc
+
+# --- the curve helpers one element at a time, plain numpy (the kernel's vectorized forms are held to them) ---
+
+
+def bezier(p: np.ndarray, t: np.ndarray | float) -> np.ndarray:
+    t = np.asarray(t, dtype=np.float64)[..., None]
+    return (1 - t) ** 2 * p[0] + 2 * (1 - t) * t * p[1] + t**2 * p[2]
+
+
+def bezier_tangent(p: np.ndarray, t: float) -> np.ndarray:
+    d = 2 * (1 - t) * (p[1] - p[0]) + 2 * t * (p[2] - p[1])
+    n = float(np.hypot(*d))
+    if n <= 1e-14:
+        d = p[2] - p[0]
+        n = float(np.hypot(*d))
+    return d / n
+
+
+def arc_length(p: np.ndarray, quad: bool) -> float:
+    if not quad:
+        return float(np.hypot(*(p[2] - p[0])))
+    pts = bezier(p, np.linspace(0.0, 1.0, 65))
+    return float(np.sum(np.hypot(*np.diff(pts, axis=0).T)))
+
+
+def closest_on_element(p: np.ndarray, quad: bool, x: np.ndarray) -> tuple[float, float]:
+    if not quad:
+        d = p[2] - p[0]
+        den = float(d @ d)
+        t = 0.0 if den <= 0 else float(np.clip((x - p[0]) @ d / den, 0.0, 1.0))
+        return t, float(np.hypot(*(p[0] + t * d - x)))
+    ts = np.linspace(0.0, 1.0, 33)
+    t = float(ts[int(np.argmin(np.hypot(*(bezier(p, ts) - x).T)))])
+    for _ in range(8):  # Newton on (B(t) - x) . B'(t) = 0
+        b = bezier(p, t)
+        d1 = 2 * (1 - t) * (p[1] - p[0]) + 2 * t * (p[2] - p[1])
+        d2 = 2 * (p[2] - 2 * p[1] + p[0])
+        f = (b - x) @ d1
+        fp = d1 @ d1 + (b - x) @ d2
+        if abs(fp) < 1e-18:
+            break
+        t = float(np.clip(t - f / fp, 0.0, 1.0))
+    return t, float(np.hypot(*(bezier(p, t) - x)))
+
+
+def _side_of(els, b: int, x: np.ndarray) -> tuple[float, float, float]:
+    t, dist = closest_on_element(els.p[b], bool(els.quad[b]), x)
+    pb = els.p[b]
+    tan = bezier_tangent(pb, t) if els.quad[b] else (pb[2] - pb[0]) / np.hypot(*(pb[2] - pb[0]))
+    pt = bezier(pb, t) if els.quad[b] else pb[0] + t * (pb[2] - pb[0])
+    r = x - pt
+    return t, dist, float(tan[0] * r[1] - tan[1] * r[0])
+
+
+def _collinear_inside(a: np.ndarray, c: np.ndarray, b: np.ndarray) -> bool:
+    d = b - a
+    L = float(np.hypot(*d))
+    if L <= ZERO_LENGTH:
+        return False
+    off = abs(float(d[0] * (c - a)[1] - d[1] * (c - a)[0])) / L
+    t = float((c - a) @ d) / (L * L)
+    return off <= COLLINEAR_EPS and 0.0 <= t <= 1.0
 
 
 def _rand_elements(rng: np.random.Generator, n: int) -> tuple[np.ndarray, np.ndarray]:
