@@ -31,6 +31,7 @@ COMMANDS = {
     "vectorize": "vectorize_cmd",
     "bench": "bench_cmd",
     "demo": "demo_cmd",
+    "view": "view_cmd",
 }
 
 HELP = "Path-based surface detail: vectorize, encode, render (Bosch & Patow)."
