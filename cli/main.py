@@ -32,6 +32,7 @@ COMMANDS = {
     "bench": "bench_cmd",
     "demo": "demo_cmd",
     "view": "view_cmd",
+    "bake": "bake_cmd",
 }
 
 HELP = "Path-based surface detail: vectorize, encode, render (Bosch & Patow)."
