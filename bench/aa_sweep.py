@@ -166,7 +166,6 @@ def sweep_scene(ctx, name: str, settings: SweepSettings, rows: list[dict], advan
     from path_detail.render.compare import MethodSet
     from path_detail.render.detail import find_sidecar, load_detail
     from path_detail.render.mesh import load_mesh
-    from path_detail.render.renderer import RenderOptions
 
     size = (settings.size, settings.size)
     model, det = SCENES[name]
@@ -192,8 +191,6 @@ def sweep_scene(ctx, name: str, settings: SweepSettings, rows: list[dict], advan
         inside = interior_mask(ref.color[..., 3])
         point_ms = None
         for label, (kind, opt) in METHODS.items():
-            if kind == "path" and opt[1] is not None and "msaa" not in RenderOptions.__dataclass_fields__:
-                continue  # a renderer without the MSAA option (until it lands)
             if kind == "path":
                 aa, msaa, spp = opt
                 r = paths.get(aa, msaa)

@@ -2,6 +2,13 @@
 
 :class:`Renderer` owns the GL objects for one mesh and one detail scene; :meth:`Renderer.render` draws
 one frame for a camera and light and returns :class:`Frame` (colour and AOV buffers, top row first).
+
+With multisampled coverage (``RenderOptions.msaa``, on by default with ``--aa``) the surface program
+still shades once per pixel, at its centre; a second pass draws the mesh's depth alone into a
+multisampled depth buffer, and ``shaders/resolve.glsl`` gives each covered sample the colour of the pixel
+centre on its surface (its own, or a neighbour's across an outline), so the mesh's outline is
+box-filtered over the samples while pixels inside the mesh keep their colour; the AOVs are one centre's,
+never averaged.
 """
 
 from __future__ import annotations
@@ -13,6 +20,8 @@ from dataclasses import dataclass, field
 
 import moderngl
 import numpy as np
+
+from path_detail.encode.errors import UsageError
 
 from .camera import Camera, direction
 from .context import get_context, gl_renderer, parking_framebuffer
@@ -41,8 +50,9 @@ def mesh_vertex_array(ctx: moderngl.Context, program: moderngl.Program, mesh: Me
 
 def read_frame(fbo: moderngl.Framebuffer, size: tuple[int, int], background) -> Frame:
     """Read the float attachments (colour, hit, normal, texture normal) back, top row first; pixels no
-    surface covered get ``background`` and feature id −2. A framebuffer with the colour alone (no AOVs
-    drawn) gives NaN AOVs but for the coverage, ``hit[..., 3]``."""
+    surface covered get ``background`` and feature id −2, and the colour's alpha is the coverage
+    ``hit[..., 3]`` (0 or 1; a fraction after a multisample resolve). A framebuffer with the colour alone
+    (no AOVs drawn) gives NaN AOVs but for the coverage."""
     w, h = size
     arrays = []
     for k in range(len(fbo.color_attachments)):
@@ -56,7 +66,7 @@ def read_frame(fbo: moderngl.Framebuffer, size: tuple[int, int], background) -> 
     color, hit, normal, tnormal = arrays
     empty = hit[..., 3] <= 0.0
     color[empty, :3] = background
-    color[..., 3] = np.where(empty, 0.0, 1.0)
+    color[..., 3] = np.where(empty, 0.0, np.clip(hit[..., 3], 0.0, 1.0))
     hit[empty] = (0.0, 0.0, -2.0, 0.0)
     return Frame(color, hit, normal, tnormal)
 
@@ -84,21 +94,35 @@ def upload_view_and_light(program: moderngl.Program, view_projection: np.ndarray
     set_uniform(program, "u_ambient", tuple(ambient))
 
 
+#: ``--aa``'s multisampled coverage: samples per pixel (the GPU's usual 4×, llvmpipe's most)
+AA_MSAA_SAMPLES = 4
+
+
 @dataclass
 class RenderOptions:
     """What to draw: ``shadows`` (section 5.6), ``curved`` (curvature tracking), ``generic`` (all-on
-    variant), ``background`` linear RGB, light colour and ambient term."""
+    variant), ``aa`` (section 5.7) with ``aa_samples``, ``msaa`` (multisampled coverage: samples per pixel,
+    0 off; None: :data:`AA_MSAA_SAMPLES` with ``aa``, off without), ``background`` linear RGB, light colour
+    and ambient term."""
 
     shadows: bool = True
     curved: bool | None = None  # None: from the mesh (any vertex curvature)
     generic: bool = False
     aa: bool = False
     aa_samples: int = 4  # --aa's supersamples where CSG is needed (halfway to the pixel's corners for 4)
+    msaa: int | None = None  # multisampled coverage, samples per pixel (0: off; None: 4 with aa, else off)
     aovs: bool = True  # draw the hit, normal and texture-normal buffers (False: the colour alone, faster)
     profile_stage: int = 0  # bench --profile: stop after a stage (config.glsl CONFIG_PROFILE_STAGE)
     background: tuple[float, float, float] = (0.02, 0.02, 0.025)
     light_color: tuple[float, float, float] = (1.0, 1.0, 1.0)
     ambient: tuple[float, float, float] = (0.08, 0.08, 0.08)
+
+    @property
+    def coverage_samples(self) -> int:
+        """Samples per pixel of the multisampled coverage (0: one sample, at the pixel centre)."""
+        if self.msaa is None:
+            return AA_MSAA_SAMPLES if self.aa else 0
+        return int(self.msaa)
 
 
 @dataclass
@@ -107,7 +131,9 @@ class Frame:
 
     ``color``: linear RGB + coverage alpha. ``hit``: (hit height h in texture units, eye distance in
     world units, feature id (−1 base surface, −2 background), coverage). ``normal``: world shading
-    normal. ``tnormal``: texture-space ``(u, v, h)`` facet normal.
+    normal. ``tnormal``: texture-space ``(u, v, h)`` facet normal. With multisampled coverage the colour
+    is the mean over the pixel's samples and the coverage the share of them the mesh covers, while the
+    AOVs are those of the pixel centre that colours the most samples (``shaders/resolve.glsl``).
     """
 
     color: np.ndarray
@@ -149,15 +175,50 @@ class Renderer:
                                        profile_stage=self.options.profile_stage)
         self.program = build_program(self.ctx, "surface.glsl", "surface.glsl", self.defines)
         self.vao, self._vbo, self._ibo = mesh_vertex_array(self.ctx, self.program, mesh)
-        w, h = size
-        self._targets = [self.ctx.texture((w, h), 4, dtype="f4") for _ in range(4 if self.options.aovs else 1)]
-        self._depth = self.ctx.depth_renderbuffer((w, h))
-        self.fbo = self.ctx.framebuffer(color_attachments=self._targets, depth_attachment=self._depth)
+        self._make_framebuffers(size)
         self._textures: list[moderngl.Texture] = []
         if detail is not None:
             self._textures = detail.upload(self.ctx, self.program)
         base = detail.base_material if detail is not None and detail.base_material else None
         self.base_material = base or mesh.material or Material()
+
+    def _make_framebuffers(self, size: tuple[int, int]) -> None:
+        """``fbo``: the per-pixel float attachments read back. Without MSAA the surface program draws into
+        it (with a depth buffer). With MSAA it draws into ``shaded_fbo`` (per pixel, with a depth texture),
+        ``shaders/coverage.glsl`` draws the mesh's depth alone into ``coverage_fbo`` (multisampled), and
+        ``shaders/resolve.glsl`` combines the two into ``fbo``."""
+        w, h = size
+        count = 4 if self.options.aovs else 1
+        self.msaa = self.options.coverage_samples
+        if self.msaa and not 2 <= self.msaa <= self.ctx.max_samples:
+            raise UsageError(f"msaa {self.msaa}: this GL ({gl_renderer(self.ctx)}) takes 2 to "
+                             f"{self.ctx.max_samples} samples per pixel (0: off)")
+        self._targets = [self.ctx.texture((w, h), 4, dtype="f4") for _ in range(count)]
+        self._extra: list = []  # the MSAA path's own GL objects, released with the renderer
+        if not self.msaa:
+            self._depth = self.ctx.depth_renderbuffer((w, h))
+            self.fbo = self.shaded_fbo = self.ctx.framebuffer(color_attachments=self._targets,
+                                                              depth_attachment=self._depth)
+            return
+        shaded = [self.ctx.texture((w, h), 4, dtype="f4") for _ in range(count)]
+        self._depth = self.ctx.depth_texture((w, h))
+        self._depth.compare_func = ""  # read as a value (texelFetch), not compared
+        self.shaded_fbo = self.ctx.framebuffer(color_attachments=shaded, depth_attachment=self._depth)
+        sample_depth = self.ctx.depth_texture((w, h), samples=self.msaa)
+        self.coverage_fbo = self.ctx.framebuffer(depth_attachment=sample_depth)
+        self.fbo = self.ctx.framebuffer(color_attachments=self._targets)
+        self._coverage = build_program(self.ctx, "coverage.glsl", "coverage.glsl")
+        self._coverage_vao, vbo, ibo = mesh_vertex_array(self.ctx, self._coverage, self.mesh)
+        self._resolve = build_program(self.ctx, "resolve.glsl", "resolve.glsl",
+                                      {"RESOLVE_SAMPLES": self.msaa, "RESOLVE_AOVS": int(self.options.aovs)})
+        self._resolve_vao = self.ctx.vertex_array(self._resolve, [])
+        self._resolve_inputs = [*shaded, self._depth, sample_depth]
+        names = ("u_color", "u_hit", "u_normal", "u_tnormal")[:count] + ("u_depth", "u_sample_depth")
+        for k, name in enumerate(names):
+            self._resolve[name].value = k
+        set_uniform(self._resolve, "u_background", tuple(float(x) for x in self.options.background))
+        self._extra = [*shaded, sample_depth, self.shaded_fbo, self.coverage_fbo, self._coverage_vao, vbo, ibo,
+                       self._coverage, self._resolve_vao, self._resolve]
 
     # -- uniforms ----------------------------------------------------------------------------------
 
@@ -173,6 +234,9 @@ class Renderer:
             shift[1, 3] = -2.0 * jitter[1] / camera.height
             vp = shift @ vp
         upload_view_and_light(self.program, vp, camera, light, self.options.light_color, self.options.ambient)
+        if self.msaa:
+            self._coverage["u_view_projection"].write(np.asarray(vp, dtype=np.float32).T.copy().tobytes())
+            self._resolve["u_near_far"].value = (float(camera.near), float(camera.far))
         m = self.base_material
         self._set("u_base_diffuse", tuple(m.diffuse))
         self._set("u_base_specular", tuple(m.specular))
@@ -188,13 +252,23 @@ class Renderer:
     # -- drawing -----------------------------------------------------------------------------------
 
     def draw(self) -> None:
-        self.fbo.use()
+        """One draw of the mesh into ``fbo``; with MSAA, then the coverage pass and the resolve."""
+        self.shaded_fbo.use()
         self.ctx.enable(moderngl.DEPTH_TEST)
         self.ctx.disable(moderngl.CULL_FACE)
-        self.fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
+        self.shaded_fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
         for k, tex in enumerate(self._textures):
             tex.use(location=k)
         self.vao.render(moderngl.TRIANGLES)
+        if self.msaa:
+            self.coverage_fbo.use()
+            self.coverage_fbo.clear(depth=1.0)
+            self._coverage_vao.render(moderngl.TRIANGLES)
+            self.fbo.use()
+            self.ctx.disable(moderngl.DEPTH_TEST)
+            for k, tex in enumerate(self._resolve_inputs):
+                tex.use(location=k)
+            self._resolve_vao.render(moderngl.TRIANGLES, vertices=3)
 
     def read(self) -> Frame:
         return read_frame(self.fbo, self.size, self.options.background)
@@ -238,7 +312,7 @@ class Renderer:
         # framebuffer bound (a standalone context has no default framebuffer to fall back to)
         parking_framebuffer(self.ctx).use()
         for obj in (*self._textures, *self._targets, self._depth, self.fbo, self.vao, self._vbo,
-                    self._ibo, self.program):
+                    self._ibo, self.program, *self._extra):
             obj.release()
 
 
