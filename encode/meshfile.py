@@ -1,5 +1,5 @@
-"""Reading a mesh file and giving it UVs: shared by world-space paths (``encode --mesh``) and the renderer,
-so both see the same triangles and, for a mesh without UVs, the same xatlas atlas.
+"""Reading a mesh file: shared by world-space paths (``encode --mesh``) and the renderer, so both see the same
+triangles (and, for a mesh without UVs, the same xatlas atlas: ``encode.kernel.meshes.xatlas_uv``).
 
 Files whose format trimesh reads (OBJ, PLY, STL, OFF, glTF/GLB, ...) are read with trimesh; every other
 one with pyvista (VTK's readers: legacy ``.vtk``, ``.vtp``, ``.vtu``, ``.vts``, ``.vtm``, ...). Both give
@@ -167,15 +167,3 @@ def file_uv(mesh: trimesh.Trimesh) -> np.ndarray | None:
     if uv is None or len(uv) != len(mesh.vertices) or not np.isfinite(uv).all():
         return None
     return np.asarray(uv, dtype=np.float64)
-
-
-def xatlas_uv(positions: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
-    """Parametrize with xatlas: ``(vertex mapping into the input, faces, uv (n, 2), chart count)``."""
-    import xatlas
-
-    atlas = xatlas.Atlas()
-    atlas.add_mesh(np.asarray(positions, dtype=np.float32), np.asarray(faces, dtype=np.uint32))
-    atlas.generate()
-    vmapping, indices, uvs = atlas[0]
-    return (np.asarray(vmapping, dtype=np.int64), np.asarray(indices, dtype=np.int64),
-            np.asarray(uvs, dtype=np.float64), int(atlas.chart_count))

@@ -22,10 +22,12 @@ import trimesh
 from pydantic import BaseModel, ConfigDict, Field, TypeAdapter, ValidationError
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
-from scipy.spatial import cKDTree
 
 from . import tolerances as tol
-from .meshfile import file_uv, read_trimesh, xatlas_uv
+from .kernel import curves, perturb
+from .kernel.fit import fit_quad, greedy_cover, line_error
+from .kernel.meshes import face_uv_scale, weld, xatlas_uv
+from .meshfile import file_uv, read_trimesh
 from .paths import (
     FORMAT,
     VERSION,
@@ -95,9 +97,9 @@ class SurfaceMesh:
         self.tm = trimesh.Trimesh(self.positions, self.faces, process=False, validate=False)
         lo, hi = self.positions.min(0), self.positions.max(0)
         self.diagonal = float(np.linalg.norm(hi - lo)) or 1.0
-        self.rep = _weld(self.positions, self.diagonal * tol.WORLD_WELD_REL)
+        self.rep = weld(self.positions, self.diagonal * tol.WORLD_WELD_REL)
         self.chart, self.charts = _charts(self.faces, self.rep, self.uvs)
-        self.scale = _face_scale(self.positions, self.faces, self.uvs)
+        self.scale = face_uv_scale(self.positions, self.faces, self.uvs)
         e = self.positions[self.faces] - self.positions[np.roll(self.faces, -1, axis=1)]
         lengths = np.linalg.norm(e, axis=2).ravel()
         lengths = lengths[lengths > 0]
@@ -128,19 +130,6 @@ class SurfaceMesh:
         return np.einsum("ki,kij->kj", bary, self.uvs[self.faces[face]])
 
 
-def _weld(positions: np.ndarray, radius: float) -> np.ndarray:
-    """Representative vertex (n,) of each vertex among those within ``radius`` of it."""
-    n = len(positions)
-    pairs = cKDTree(positions).query_pairs(max(radius, 1e-300), output_type="ndarray")
-    if len(pairs) == 0:
-        return np.arange(n)
-    g = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n))
-    _, label = connected_components(g, directed=False)
-    first = np.full(label.max() + 1, n, dtype=np.int64)
-    np.minimum.at(first, label, np.arange(n))
-    return first[label]
-
-
 def _charts(faces: np.ndarray, rep: np.ndarray, uvs: np.ndarray) -> tuple[np.ndarray, int]:
     """UV chart of every face: connected components over shared edges whose UVs agree on both faces."""
     m = len(faces)
@@ -164,20 +153,6 @@ def _charts(faces: np.ndarray, rep: np.ndarray, uvs: np.ndarray) -> tuple[np.nda
     g = coo_matrix((np.ones(len(i)), (i, j)), shape=(m, m))
     count, label = connected_components(g, directed=False)
     return label.astype(np.int64), int(count)
-
-
-def _face_scale(positions: np.ndarray, faces: np.ndarray, uvs: np.ndarray) -> np.ndarray:
-    """World length per texture unit of each face, ``sqrt(|dP/du| |dP/dv|)`` (NaN: degenerate UVs)."""
-    p, t = positions[faces], uvs[faces]
-    e1, e2 = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]
-    d1, d2 = t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]
-    det = d1[:, 0] * d2[:, 1] - d2[:, 0] * d1[:, 1]
-    ok = np.abs(det) > 1e-14
-    r = np.where(ok, 1.0 / np.where(ok, det, 1.0), np.nan)[:, None]
-    dpdu = (e1 * d2[:, 1:2] - e2 * d1[:, 1:2]) * r
-    dpdv = (e2 * d1[:, 0:1] - e1 * d2[:, 0:1]) * r
-    s = np.sqrt(np.linalg.norm(dpdu, axis=1) * np.linalg.norm(dpdv, axis=1))
-    return np.where(ok & (s > 0), s, np.nan)
 
 
 def load_surface(path: str | Path) -> SurfaceMesh:
@@ -391,7 +366,7 @@ def convert_path(wp: WorldPath, surf: SurfaceMesh, fit_tol: float = tol.WORLD_FI
         start = [float(uv[0, 0]), float(uv[0, 1])]
         length_tex = _curve_length(start, segments)
         width_tex = wp.width / scale
-        r = extent * width_tex * _max_perturbation(wp.perturbation)
+        r = extent * width_tex * perturb.max_scale(wp.perturbation and wp.perturbation.model_dump())
         ext = [0.0, 0.0]  # extensions past the seam at the start, the end (texture units)
         if extend_seams and pc.open_end:
             t = _end_tangent(start, segments, at_end=True)
@@ -423,21 +398,10 @@ def convert_path(wp: WorldPath, surf: SurfaceMesh, fit_tol: float = tol.WORLD_FI
         if wp.perturbation is not None:
             # the extensions continue the path: world length per texture unit along this piece
             k = (s_b - s_a) / max(length_tex, 1e-300)
-            d["perturbation"] = _cut_perturbation(wp.perturbation.model_dump(), s_a - k * ext[0],
-                                                  s_b + k * ext[1], total_world, length_tex + sum(ext))
+            d["perturbation"] = perturb.restrict(wp.perturbation.model_dump(), s_a - k * ext[0],
+                                                 s_b + k * ext[1], total_world, length_tex + sum(ext))
         conv.paths.append(d)
     return conv
-
-
-def _max_perturbation(pert: Any) -> float:
-    """The largest profile scale a perturbation reaches (1 without one)."""
-    if pert is None:
-        return 1.0
-    if pert.kind == "taper":
-        return max(pert.start, pert.end)
-    if pert.kind == "sine":
-        return 1.0 + pert.amplitude
-    return max(pert.values)
 
 
 def _end_tangent(start: list[float], segments: list[dict], at_end: bool) -> np.ndarray:
@@ -606,24 +570,6 @@ def _seam_point(surf: SurfaceMesh, ya: np.ndarray, yb: np.ndarray, fa: int, fb: 
     return q, uv[0], uv[1], None, None
 
 
-def _cut_perturbation(pert: dict, s_a: float, s_b: float, total: float, length_tex: float) -> dict:
-    """The part ``[s_a, s_b]`` (world arc length) of a whole-path perturbation, for one piece."""
-    kind = pert["kind"]
-    total = max(total, 1e-300)
-    if kind == "taper":
-        a, b = (pert["start"] + (pert["end"] - pert["start"]) * s / total for s in (s_a, s_b))
-        return {"kind": "taper", "start": max(0.0, a), "end": max(0.0, b)}
-    if kind == "sine":
-        world = max(s_b - s_a, 1e-300)
-        return {"kind": "sine", "amplitude": pert["amplitude"],
-                "period": pert["period"] * max(length_tex, 1e-300) / world,
-                "phase": pert["phase"] + 2 * math.pi * s_a / pert["period"]}
-    vals = np.asarray(pert["values"], dtype=np.float64)
-    n = int(np.clip(math.ceil((len(vals) - 1) * (s_b - s_a) / total) + 1, 2, 256))
-    at = np.linspace(s_a, s_b, n) / total * (len(vals) - 1)
-    return {"kind": "sampled", "values": [float(x) for x in np.interp(at, np.arange(len(vals)), vals)]}
-
-
 def _curve_length(start: list[float], segments: list[dict]) -> float:
     cur = np.asarray(start)
     total = 0.0
@@ -632,8 +578,7 @@ def _curve_length(start: list[float], segments: list[dict]) -> float:
         if s["kind"] == "line":
             total += float(np.linalg.norm(to - cur))
         else:
-            c = _bezier(cur, np.asarray(s["ctrl"]), to, np.linspace(0, 1, 33))
-            total += float(np.linalg.norm(np.diff(c, axis=0), axis=1).sum())
+            total += float(curves.quad_length(np.stack([cur, np.asarray(s["ctrl"]), to]), 33))
         cur = to
     return total
 
@@ -644,7 +589,7 @@ def _curve_length(start: list[float], segments: list[dict]) -> float:
 def fit_polyline(pts: np.ndarray, tol_uv: float = tol.WORLD_FIT_TOL) -> list[dict]:
     """Lines and quadratic Béziers (v1 segment dicts) that follow the polyline ``pts`` (N, 2) within
     ``tol_uv`` both ways. Greedy: each segment is the longest run of points (exponential then binary
-    search) that one line, or one least-squares quadratic with the run's ends fixed, still fits."""
+    search) that one line, or one quadratic with the run's ends fixed (``encode.kernel.fit``), still fits."""
     pts = np.asarray(pts, dtype=np.float64).reshape(-1, 2)
     out = [pts[0]]
     for p in pts[1:]:  # drop points that repeat the previous kept one
@@ -656,37 +601,7 @@ def fit_polyline(pts: np.ndarray, tol_uv: float = tol.WORLD_FIT_TOL) -> list[dic
         else:
             out.append(pts[-1])
     pts = np.array(out)
-    segs: list[dict] = []
-    n = len(pts)
-    i = 0
-    while i < n - 1:
-        best, seg = i + 1, _line(pts[i + 1])
-        k, bad = 2, None
-        while True:
-            j = min(i + k, n - 1)
-            if j == best:
-                break
-            s = _try_fit(pts[i : j + 1], tol_uv)
-            if s is None:
-                bad = j
-                break
-            best, seg = j, s
-            if j == n - 1:
-                break
-            k *= 2
-        if bad is not None:
-            lo, hi = best, bad
-            while hi - lo > 1:
-                mid = (lo + hi) // 2
-                s = _try_fit(pts[i : mid + 1], tol_uv)
-                if s is None:
-                    hi = mid
-                else:
-                    lo, seg = mid, s
-            best = lo
-        segs.append(seg)
-        i = best
-    return segs
+    return greedy_cover(len(pts), lambda i, j: _try_fit(pts[i : j + 1], tol_uv), first_step=2)
 
 
 def _line(to: np.ndarray) -> dict:
@@ -694,61 +609,17 @@ def _line(to: np.ndarray) -> dict:
 
 
 def _try_fit(P: np.ndarray, tol_uv: float) -> dict | None:
-    if _dist_to_segments(P[1:-1], P[[0, -1]]).max(initial=0.0) <= tol_uv:
+    """A line, or a quadratic (at most ``WORLD_QUAD_MAX_POINTS`` points), from ``P[0]`` to ``P[-1]`` within
+    ``tol_uv`` of the points both ways, its control point inside the UV range; None if neither fits."""
+    if line_error(P[1:-1], P[0], P[-1]) <= tol_uv:
         return _line(P[-1])
     if len(P) < 3 or len(P) > tol.WORLD_QUAD_MAX_POINTS:
         return None
-    c = _fit_quad(P)
-    if c is None:
+    c, err = fit_quad(P)
+    if not np.isfinite(err) or not np.isfinite(c).all():
         return None
-    curve = _bezier(P[0], c, P[-1], np.linspace(0.0, 1.0, 65))
-    err = max(_dist_to_segments(P, curve).max(), _dist_to_segments(curve, P).max())
+    curve = curves.quad_point(np.stack([P[0], c, P[-1]]), np.linspace(0.0, 1.0, 65))
+    err = max(curves.polyline_distance(P, curve).max(), curves.polyline_distance(curve, P).max())
     if err > tol_uv or not np.all((c >= tol.UV_MIN) & (c <= tol.UV_MAX)):
         return None
     return {"kind": "quad", "ctrl": [float(c[0]), float(c[1])], "to": [float(P[-1, 0]), float(P[-1, 1])]}
-
-
-def _bezier(p0: np.ndarray, p1: np.ndarray, p2: np.ndarray, t: np.ndarray) -> np.ndarray:
-    t = t[:, None]
-    return (1 - t) ** 2 * p0 + 2 * (1 - t) * t * p1 + t**2 * p2
-
-
-def _fit_quad(P: np.ndarray, iterations: int = 4) -> np.ndarray | None:
-    """Least-squares control point of a quadratic from ``P[0]`` to ``P[-1]`` through the points ``P``
-    (chord-length parameters, refined by Newton steps toward each point's closest curve parameter)."""
-    p0, p2 = P[0], P[-1]
-    d = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(P, axis=0), axis=1))])
-    if d[-1] <= 0:
-        return None
-    t = d / d[-1]
-    p1 = None
-    for _ in range(iterations):
-        b1 = 2 * t * (1 - t)
-        den = float(b1 @ b1)
-        if den < 1e-30:
-            return None
-        r = P - ((1 - t) ** 2)[:, None] * p0 - (t**2)[:, None] * p2
-        p1 = (b1[:, None] * r).sum(0) / den
-        for _ in range(2):  # Newton on |B(t) - P|^2
-            B = _bezier(p0, p1, p2, t)
-            d1 = 2 * (1 - t)[:, None] * (p1 - p0) + 2 * t[:, None] * (p2 - p1)
-            d2 = 2 * (p2 - 2 * p1 + p0)
-            f = ((B - P) * d1).sum(1)
-            fp = (d1 * d1).sum(1) + ((B - P) * d2).sum(1)
-            t = np.clip(t - np.where(np.abs(fp) > 1e-30, f / np.where(np.abs(fp) > 1e-30, fp, 1.0), 0.0), 0, 1)
-            t[0], t[-1] = 0.0, 1.0
-    return p1
-
-
-def _dist_to_segments(X: np.ndarray, poly: np.ndarray) -> np.ndarray:
-    """Distance (k,) from points ``X`` (k, 2) to the polyline ``poly`` (n, 2)."""
-    if len(X) == 0:
-        return np.zeros(0)
-    a, b = poly[:-1], poly[1:]
-    if len(a) == 0:
-        return np.linalg.norm(X - poly[0], axis=1)
-    ab = b - a
-    den = np.maximum((ab * ab).sum(1), 1e-300)
-    t = np.clip(((X[:, None, :] - a[None]) * ab[None]).sum(2) / den[None], 0.0, 1.0)
-    c = a[None] + t[..., None] * ab[None]
-    return np.sqrt(((X[:, None, :] - c) ** 2).sum(2)).min(1)

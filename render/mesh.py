@@ -25,7 +25,8 @@ import numpy as np
 import trimesh
 
 from path_detail.encode.errors import InputError as PathsInputError
-from path_detail.encode.meshfile import file_uv, read_trimesh, xatlas_uv
+from path_detail.encode.kernel.meshes import face_uv_derivatives, weld, xatlas_uv
+from path_detail.encode.meshfile import file_uv, read_trimesh
 
 # bad mesh files raise the same one-line error as the encoder's inputs (exit 2 from the CLI)
 InputError = PathsInputError
@@ -188,15 +189,10 @@ def tangent_frames(
     mapping are skipped; a vertex without any valid triangle gets an arbitrary frame and scale 1.
     """
     p = positions[faces]
-    t = uv[faces]
-    e1, e2 = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]
-    d1, d2 = t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]
-    det = d1[:, 0] * d2[:, 1] - d2[:, 0] * d1[:, 1]
-    area = 0.5 * np.linalg.norm(np.cross(e1, e2), axis=1)
-    valid = (np.abs(det) > 1e-14) & (area > 1e-20)
-    r = np.where(valid, 1.0 / np.where(valid, det, 1.0), 0.0)[:, None]
-    tan = (e1 * d2[:, 1:2] - e2 * d1[:, 1:2]) * r
-    bit = (e2 * d1[:, 0:1] - e1 * d2[:, 0:1]) * r
+    area = 0.5 * np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1)
+    tan, bit, ok = face_uv_derivatives(positions, faces, uv)
+    valid = ok & (area > 1e-20)
+    tan, bit = np.where(valid[:, None], tan, 0.0), np.where(valid[:, None], bit, 0.0)
     tan_len, bit_len = np.linalg.norm(tan, axis=1), np.linalg.norm(bit, axis=1)
     w = _face_angles(positions, faces) * valid[:, None]
     acc_t = np.zeros_like(positions)
@@ -223,19 +219,12 @@ def tangent_frames(
     return np.hstack([t_unit, sign[:, None]]), scale
 
 
-def _weld(positions: np.ndarray) -> np.ndarray:
-    """Index of each vertex's representative among vertices at the same position (UV seams)."""
-    extent = float(np.ptp(positions, axis=0).max()) or 1.0
-    keys = np.round(positions / (extent * 1e-7)).astype(np.int64)
-    _, first, inverse = np.unique(keys, axis=0, return_index=True, return_inverse=True)
-    return first[inverse.reshape(-1)]
-
-
 def vertex_curvature(
     positions: np.ndarray, normals: np.ndarray, tangents: np.ndarray, faces: np.ndarray
 ) -> np.ndarray:
     """Normal curvature along ``T`` and ``B`` per vertex, ``(n, 2)``, 1 / world length (see module notes)."""
-    rep = _weld(positions)
+    # one position for the copies a UV seam makes (within 1e-7 of the mesh's extent)
+    rep = weld(positions, (float(np.ptp(positions, axis=0).max()) or 1.0) * 1e-7)
     f = rep[faces]
     edges = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])
     edges = np.unique(np.sort(edges, axis=1), axis=0)

@@ -6,7 +6,8 @@ two sides' tangent lines). Each piece is then covered greedily from its start by
 that stays within ``tolerance`` of every point it covers: a line when one does, else a quadratic whose
 control point is the least-squares solution for fixed endpoints (with a few reparametrizations by
 closest-point projection). Growing each segment as far as it goes (exponential then binary search)
-gives near-minimal segment counts; consecutive segments share their endpoints exactly.
+gives near-minimal segment counts; consecutive segments share their endpoints exactly. The fitter and the
+cover are ``encode.kernel.fit``'s (shared with world-space paths); the acceptance tests are here.
 """
 
 from __future__ import annotations
@@ -16,6 +17,9 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.spatial import cKDTree
+
+from path_detail.encode.kernel import curves
+from path_detail.encode.kernel.fit import fit_quad, greedy_cover, line_error
 
 CORNER_DEG = 35.0
 #: a quadratic whose control point lies within this fraction of the tolerance of its chord is a line.
@@ -34,83 +38,25 @@ class Seg:
     def kind(self) -> str:
         return "line" if self.ctrl is None else "quad"
 
+    @property
+    def control(self) -> np.ndarray:
+        """The control array ``(3, 2)`` of ``encode.kernel.curves`` (a line's control is its start)."""
+        return np.stack([self.p0, self.p0 if self.ctrl is None else self.ctrl, self.p1])
+
     def at(self, t: np.ndarray) -> np.ndarray:
-        t = np.asarray(t, dtype=float)[..., None]
-        if self.ctrl is None:
-            return self.p0 + t * (self.p1 - self.p0)
-        return (1 - t) ** 2 * self.p0 + 2 * t * (1 - t) * self.ctrl + t**2 * self.p1
+        t = np.asarray(t, dtype=float)
+        return (curves.line_point if self.ctrl is None else curves.quad_point)(self.control, t)
 
     def length(self) -> float:
-        return float(np.linalg.norm(np.diff(self.at(np.linspace(0, 1, 33)), axis=0), axis=1).sum())
-
-
-def _line_error(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
-    d = b - a
-    ll = float(d @ d)
-    if ll < 1e-18:
-        return float(np.max(np.linalg.norm(p - a, axis=1)))
-    t = np.clip((p - a) @ d / ll, 0.0, 1.0)
-    return float(np.max(np.linalg.norm(p - (a + t[:, None] * d), axis=1)))
-
-
-def _project_quad(p: np.ndarray, p0: np.ndarray, c: np.ndarray, p2: np.ndarray, t: np.ndarray) -> np.ndarray:
-    """Two Newton steps of closest-point projection of ``p`` onto the quadratic, from parameters ``t``."""
-    a = p0 - 2 * c + p2
-    b = 2 * (c - p0)
-    for _ in range(2):
-        q = (1 - t)[:, None] ** 2 * p0 + (2 * t * (1 - t))[:, None] * c + (t**2)[:, None] * p2
-        d1 = 2 * a * t[:, None] + b
-        diff = q - p
-        num = np.einsum("ij,ij->i", diff, d1)
-        den = np.einsum("ij,ij->i", d1, d1) + np.einsum("ij,j->i", diff, 2 * a)
-        t = np.clip(t - num / np.where(np.abs(den) > 1e-12, den, 1e-12), 0.0, 1.0)
-    return t
-
-
-def fit_quad(p: np.ndarray, iterations: int = 3) -> tuple[np.ndarray, float]:
-    """Control point of the quadratic through ``p[0]`` and ``p[-1]`` closest to ``p`` (orthogonal
-    distances); returns ``(ctrl, max distance)``.
-
-    Starts from the linear least-squares solution for chord-length parameters, then Gauss-Newton on the
-    tangent distances (each point's parameter re-projected on a dense sampling plus a Newton step)."""
-    p0, p2 = p[0], p[-1]
-    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(p, axis=0), axis=1))])
-    t = s / s[-1] if s[-1] > 0 else np.linspace(0, 1, len(p))
-    bw = 2 * t * (1 - t)
-    den = float(bw @ bw)
-    if den < 1e-12:
-        return 0.5 * (p0 + p2), float("inf")
-    c = (bw @ (p - (1 - t)[:, None] ** 2 * p0 - (t**2)[:, None] * p2)) / den
-    grid = np.linspace(0.0, 1.0, 65)
-    gb = np.stack([(1 - grid) ** 2, 2 * grid * (1 - grid), grid**2], axis=1)
-    for it in range(iterations):
-        if it == 0:  # a global look-up once; afterwards the control point moves little: Newton suffices
-            curve = gb @ np.stack([p0, c, p2])
-            d2 = ((p[:, None, :] - curve[None, :, :]) ** 2).sum(axis=2)
-            t = grid[np.argmin(d2, axis=1)]
-        t = _project_quad(p, p0, c, p2, t)
-        q = (1 - t)[:, None] ** 2 * p0 + (2 * t * (1 - t))[:, None] * c + (t**2)[:, None] * p2
-        tan = 2 * (1 - t)[:, None] * (c - p0) + 2 * t[:, None] * (p2 - c)
-        tan /= np.maximum(np.linalg.norm(tan, axis=1, keepdims=True), 1e-12)
-        nrm = np.stack([-tan[:, 1], tan[:, 0]], axis=1)
-        e = np.einsum("ij,ij->i", q - p, nrm)
-        jac = (2 * t * (1 - t))[:, None] * nrm
-        m = jac.T @ jac + 1e-9 * np.eye(2)
-        step = -np.linalg.solve(m, jac.T @ e)
-        c = c + step
-        if float(np.linalg.norm(step)) < 1e-4:
-            break
-    curve = gb @ np.stack([p0, c, p2])
-    d2 = ((p[:, None, :] - curve[None, :, :]) ** 2).sum(axis=2)
-    t = _project_quad(p, p0, c, p2, grid[np.argmin(d2, axis=1)])
-    q = (1 - t)[:, None] ** 2 * p0 + (2 * t * (1 - t))[:, None] * c + (t**2)[:, None] * p2
-    return c, float(np.max(np.linalg.norm(q - p, axis=1)))
+        if self.ctrl is None:
+            return float(np.linalg.norm(self.p1 - self.p0))
+        return float(curves.quad_length(self.control, 33))
 
 
 def _fits(p: np.ndarray, i: int, j: int, tol: float) -> Seg | None:
     pts = p[i : j + 1]
     a, b = p[i], p[j]
-    if _line_error(pts, a, b) <= tol:
+    if line_error(pts, a, b) <= tol:
         return Seg(a.copy(), b.copy())
     if len(pts) < 4:
         return None
@@ -125,13 +71,9 @@ def _fits(p: np.ndarray, i: int, j: int, tol: float) -> Seg | None:
 def _maybe_line(seg: Seg, tol: float) -> Seg:
     if seg.ctrl is None:
         return seg
-    d = seg.p1 - seg.p0
-    ll = float(np.linalg.norm(d))
+    ll, off, t = (float(v) for v in curves.control_offset(seg.control))
     if ll < 1e-12:
         return seg
-    e = seg.ctrl - seg.p0
-    off = abs(float(d[0] * e[1] - d[1] * e[0])) / ll
-    t = float((seg.ctrl - seg.p0) @ d) / (ll * ll)
     # the curve's deviation from its chord is half the control point's
     if 0.5 * off <= STRAIGHT_FRACTION * tol and 0.0 <= t <= 1.0:
         return Seg(seg.p0, seg.p1)
@@ -140,38 +82,7 @@ def _maybe_line(seg: Seg, tol: float) -> Seg:
 
 def greedy(p: np.ndarray, tol: float) -> list[Seg]:
     """Cover ``p`` (its ends fixed) with as few segments as the tolerance allows, greedily."""
-    segs: list[Seg] = []
-    i, n = 0, len(p)
-    while i < n - 1:
-        best_j, best = i + 1, Seg(p[i].copy(), p[i + 1].copy())
-        step = 8
-        lo = i + 1
-        hi = None
-        whole = _fits(p, i, n - 1, tol) if n - 1 - i > step else None
-        if whole is not None:
-            segs.append(whole)
-            break
-        j = min(n - 1, i + step)
-        while True:
-            s = _fits(p, i, j, tol)
-            if s is None:
-                hi = j
-                break
-            best_j, best, lo = j, s, j
-            if j == n - 1:
-                break
-            step *= 2
-            j = min(n - 1, i + step)
-        if hi is not None:
-            while hi - lo > 1:
-                mid = (lo + hi) // 2
-                s = _fits(p, i, mid, tol)
-                if s is None:
-                    hi = mid
-                else:
-                    best_j, best, lo = mid, s, mid
-        segs.append(best)
-        i = best_j
+    segs = greedy_cover(len(p), lambda i, j: _fits(p, i, j, tol), first_step=8, whole_first=True)
     for a, b in zip(segs, segs[1:], strict=False):  # shared endpoints, exactly
         b.p0 = a.p1
     return segs
@@ -299,11 +210,7 @@ def distances(segs: list[Seg], pts: np.ndarray, spacing: float = 0.25) -> np.nda
     best = np.full(len(pts), np.inf)
     for j in (i - 1, i):
         j = np.clip(j, 0, len(q) - 2)
-        a, b = q[j], q[j + 1]
-        d = b - a
-        ll = np.maximum(np.einsum("ij,ij->i", d, d), 1e-18)
-        t = np.clip(np.einsum("ij,ij->i", pts - a, d) / ll, 0.0, 1.0)
-        best = np.minimum(best, np.linalg.norm(pts - (a + t[:, None] * d), axis=1))
+        best = np.minimum(best, curves.segment_distance(pts, q[j], q[j + 1]))
     return best
 
 
@@ -312,15 +219,9 @@ def closest_point(segs: list[Seg], x: np.ndarray) -> tuple[int, float, np.ndarra
     best = (0, 0.0, segs[0].p0, np.inf)
     for k, s in enumerate(segs):
         if s.ctrl is None:
-            d = s.p1 - s.p0
-            ll = float(d @ d)
-            t = float(np.clip((x - s.p0) @ d / ll, 0, 1)) if ll > 0 else 0.0
+            t = float(curves.line_nearest(s.control, x)[0])
         else:
-            ts = np.linspace(0, 1, 65)
-            q = s.at(ts)
-            t0 = float(ts[np.argmin(np.linalg.norm(q - x, axis=1))])
-            t = float(_project_quad(x[None, :], s.p0, s.ctrl, s.p1, np.array([t0]))[0])
-            t = float(_project_quad(x[None, :], s.p0, s.ctrl, s.p1, np.array([t]))[0])
+            t = float(curves.quad_nearest(s.control, x, samples=65, steps=4)[0])
         q = s.at(np.array(t))
         dist = float(np.linalg.norm(q - x))
         if dist < best[3]:
@@ -333,11 +234,10 @@ def split(segs: list[Seg], k: int, t: float) -> list[Seg]:
     s = segs[k]
     if t <= 1e-9 or t >= 1 - 1e-9:
         return segs
-    m = s.at(np.array(t))
     if s.ctrl is None:
+        m = s.at(np.array(t))
         a, b = Seg(s.p0, m), Seg(m, s.p1)
     else:
-        c1 = s.p0 + t * (s.ctrl - s.p0)
-        c2 = s.ctrl + t * (s.p1 - s.ctrl)
+        (_, c1, m), (_, c2, _) = curves.quad_split(s.control, t)
         a, b = Seg(s.p0, m, c1), Seg(m, s.p1, c2)
     return segs[:k] + [a, b] + segs[k + 1 :]

@@ -13,6 +13,7 @@ from typer.testing import CliRunner
 from path_detail.cli import encode_cmd
 from path_detail.encode import tolerances
 from path_detail.encode import worldpaths as W
+from path_detail.encode.kernel.curves import polyline_distance
 from path_detail.encode.paths import InputError, Line, Quad
 from path_detail.encode.solid import Solid
 
@@ -123,8 +124,8 @@ def test_refit_stays_within_tolerance_with_few_segments():
         segments = [Line(**s) if s["kind"] == "line" else Quad(**s) for s in segs]
 
     curve = _curve_points(_P, n=200)
-    assert W._dist_to_segments(pts, curve).max() <= tol * 1.05
-    assert W._dist_to_segments(curve, pts).max() <= tol * 1.05
+    assert polyline_distance(pts, curve).max() <= tol * 1.05
+    assert polyline_distance(curve, pts).max() <= tol * 1.05
     assert np.allclose(curve[-1], pts[-1])
 
 
