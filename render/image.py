@@ -11,19 +11,11 @@ from pathlib import Path
 import numpy as np
 import OpenImageIO as oiio
 
+from path_detail.encode.kernel.colour import linear_to_srgb
+from path_detail.encode.kernel.images import read_pixels
+
 LINEAR_SUFFIXES = (".exr", ".hdr")
 DISPLAY_SUFFIXES = (".png", ".tif", ".tiff", ".jpg", ".jpeg")
-
-
-def linear_to_srgb(x: np.ndarray) -> np.ndarray:
-    """IEC 61966-2-1 transfer function, input clipped to [0, 1]."""
-    x = np.clip(x, 0.0, 1.0)
-    return np.where(x <= 0.0031308, 12.92 * x, 1.055 * np.power(x, 1 / 2.4) - 0.055)
-
-
-def srgb_to_linear(x: np.ndarray) -> np.ndarray:
-    x = np.asarray(x, dtype=np.float64)
-    return np.where(x <= 0.04045, x / 12.92, ((x + 0.055) / 1.055) ** 2.4)
 
 
 def _write(path: Path, pixels: np.ndarray, channel_names: Sequence[str] | None, fmt: str,
@@ -89,16 +81,6 @@ def write_channels(path: str | Path, pixels: np.ndarray, channel_names: Sequence
 
 
 def read_image(path: str | Path) -> tuple[np.ndarray, list[str]]:
-    """Read any image as ``(H, W, C) float32`` (OIIO converts; 8-bit becomes [0, 1], not linearized)."""
-    inp = oiio.ImageInput.open(str(path))
-    if inp is None:
-        raise OSError(f"{path}: cannot read ({oiio.geterror()})")
-    try:
-        spec = inp.spec()
-        pixels = inp.read_image(0, 0, 0, spec.nchannels, "float")
-        names = list(spec.channelnames)
-    finally:
-        inp.close()
-    if pixels is None:
-        raise OSError(f"{path}: cannot read pixels")
-    return np.asarray(pixels, dtype=np.float32).reshape(spec.height, spec.width, spec.nchannels), names
+    """Read any image as ``(H, W, C) float32`` and its channel names (8-bit becomes [0, 1], not linearized;
+    ``encode.kernel.images.read_pixels``)."""
+    return read_pixels(path)

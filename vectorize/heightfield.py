@@ -31,6 +31,7 @@ from skimage.filters import apply_hysteresis_threshold
 from skimage.morphology import remove_small_holes, remove_small_objects
 
 from path_detail.encode.errors import InputError
+from path_detail.encode.kernel.images import open_image
 
 #: default height of a full-range value (0 -> 1) in texture units: 5 % of the tile. With mid-level 0.5 the
 #: deepest groove an image can hold is 0.025 tile deep (25 px on a 1024² map).
@@ -67,11 +68,7 @@ def read_image(path: str | Path, alpha: str = "ignore", max_size: int = DEFAULT_
     if max_size < 1:
         raise InputError(f"max_size: expected at least 1 px (got {max_size})")
     path = str(path)
-    if not Path(path).is_file():
-        raise InputError(f"{path}: no such file")
-    inp = oiio.ImageInput.open(path)
-    if inp is None:
-        raise InputError(f"{path}: not an image OpenImageIO can read ({oiio.geterror().strip() or 'unknown format'})")
+    inp = open_image(path)
     try:
         spec = inp.spec()
         w, h, nch = spec.width, spec.height, spec.nchannels

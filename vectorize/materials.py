@@ -13,7 +13,9 @@ from collections import Counter
 from pathlib import Path
 
 import numpy as np
-import OpenImageIO as oiio
+
+from path_detail.encode.kernel.colour import srgb_to_linear
+from path_detail.encode.kernel.images import read_pixels
 
 from .heightfield import InputError
 
@@ -23,36 +25,19 @@ DEFAULT = {"diffuse": [0.8, 0.8, 0.8], "specular": [0.2, 0.2, 0.2], "shininess":
 
 def read_labels(path: str | Path) -> np.ndarray:
     """A label image as ``(H, W) int64`` codes ``r << 16 | g << 8 | b`` (8-bit quantized; grey: r=g=b)."""
-    path = str(path)
-    if not Path(path).is_file():
-        raise InputError(f"{path}: no such file")
-    inp = oiio.ImageInput.open(path)
-    if inp is None:
-        raise InputError(f"{path}: not an image OpenImageIO can read")
-    try:
-        spec = inp.spec()
-        px = inp.read_image(0, 0, 0, spec.nchannels, oiio.FLOAT)
-    finally:
-        inp.close()
-    if px is None:
-        raise InputError(f"{path}: cannot read pixels")
-    px = np.asarray(px, dtype=np.float32).reshape(spec.height, spec.width, spec.nchannels)
+    px, _ = read_pixels(path)
     if not np.isfinite(px).all():
         raise InputError(f"{path}: the label image has NaN or infinite pixels")
-    colour = px[:, :, :3] if spec.nchannels >= 3 else np.repeat(px[:, :, :1], 3, axis=2)
+    colour = px[:, :, :3] if px.shape[2] >= 3 else np.repeat(px[:, :, :1], 3, axis=2)
     q = np.clip(np.round(colour * 255), 0, 255).astype(np.int64)
     return (q[:, :, 0] << 16) | (q[:, :, 1] << 8) | q[:, :, 2]
-
-
-def _linear(c: float) -> float:
-    return c / 12.92 if c <= 0.04045 else ((c + 0.055) / 1.055) ** 2.4
 
 
 def material_for(code: int) -> tuple[str, dict]:
     r, g, b = (code >> 16) & 255, (code >> 8) & 255, code & 255
     ident = f"label-{r:02x}{g:02x}{b:02x}"
-    return ident, {"diffuse": [round(_linear(v / 255.0), 6) for v in (r, g, b)], "specular": [0.2, 0.2, 0.2],
-                   "shininess": 32.0}
+    diffuse = [round(float(srgb_to_linear(v / 255.0)), 6) for v in (r, g, b)]  # one at a time, as the scalar
+    return ident, {"diffuse": diffuse, "specular": [0.2, 0.2, 0.2], "shininess": 32.0}
 
 
 def assign(paths_uv: list[np.ndarray], labels: np.ndarray | None) -> tuple[dict[str, dict], list[str]]:

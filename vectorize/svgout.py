@@ -19,6 +19,8 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
+from path_detail.encode.kernel.colour import linear_to_srgb
+
 from .pipeline import Result
 
 #: the built-in profiles of ``encode/svg.py`` (full width 1, max |height| 0.5).
@@ -52,8 +54,7 @@ def nearest_builtin(points: np.ndarray) -> str:
 
 
 def _srgb(c: float) -> int:
-    v = 12.92 * c if c <= 0.0031308 else 1.055 * c ** (1 / 2.4) - 0.055
-    return int(round(min(max(v, 0.0), 1.0) * 255))
+    return int(round(float(linear_to_srgb(c)) * 255))
 
 
 def _num(v: float) -> str:

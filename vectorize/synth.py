@@ -23,6 +23,8 @@ from typing import Any
 import numpy as np
 from scipy.spatial import cKDTree
 
+from path_detail.encode.kernel import curves, perturb
+
 # --- profiles (offsets and heights in pixels; converted to texture units by the case builder) -------
 
 
@@ -113,14 +115,12 @@ def sample_path_px(path: dict[str, Any], w: int, h: int, spacing: float) -> tupl
         to = _to_px(s["to"], w, h)
         if s["kind"] == "line":
             n = max(1, int(math.ceil(np.linalg.norm(to - cur) / spacing)))
-            t = np.linspace(0, 1, n + 1)[1:, None]
-            pts.append(cur + t * (to - cur))
+            pts.append(curves.line_point(np.stack([cur, cur, to]), np.linspace(0, 1, n + 1)[1:]))
         else:
             c = _to_px(s["ctrl"], w, h)
             approx = np.linalg.norm(c - cur) + np.linalg.norm(to - c)
             n = max(2, int(math.ceil(approx / spacing)))
-            t = np.linspace(0, 1, n + 1)[1:, None]
-            pts.append((1 - t) ** 2 * cur + 2 * t * (1 - t) * c + t**2 * to)
+            pts.append(curves.quad_point(np.stack([cur, c, to]), np.linspace(0, 1, n + 1)[1:]))
         cur = to
     p = np.concatenate(pts)
     ds = np.linalg.norm(np.diff(p, axis=0), axis=1)
@@ -134,16 +134,13 @@ def _profile_arrays(doc: dict[str, Any], path: dict[str, Any], w: int) -> tuple[
 
 
 def _sigma(path: dict[str, Any], s: np.ndarray, length: float, w: int) -> np.ndarray:
-    """Perturbation scale at arc lengths ``s`` (px) of a path of ``length`` px; sine periods are in UV."""
+    """Perturbation scale at arc lengths ``s`` (px) of a path of ``length`` px (``encode.kernel.perturb``,
+    in UV: sine periods are in UV)."""
     pert = path.get("perturbation")
     if not pert:
         return np.ones_like(s)
-    if pert["kind"] == "taper":
-        return pert.get("start", 1.0) + (pert.get("end", 0.0) - pert.get("start", 1.0)) * s / max(length, 1e-12)
-    if pert["kind"] == "sine":
-        return 1 + pert["amplitude"] * np.sin(2 * np.pi * (s / w) / pert["period"] + pert.get("phase", 0.0))
-    vals = np.asarray(pert["values"], dtype=float)
-    return np.interp(s / max(length, 1e-12), np.linspace(0, 1, len(vals)), vals)
+    pert = {"start": 1.0, "end": 0.0, "phase": 0.0, **pert, "length": length / w}  # the paths.json defaults
+    return perturb.scale(pert, s / w)
 
 
 def _path_surface(doc: dict[str, Any], path: dict[str, Any], w: int, h: int, xy: np.ndarray) -> np.ndarray:
