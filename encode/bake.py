@@ -33,6 +33,7 @@ import OpenImageIO as oiio
 
 from .elements import Elements, flatten
 from .errors import InputError
+from .kernel import curves, images
 from .paths import Scene
 from .solid import Solid
 from .tolerances import BASE_EPS
@@ -150,34 +151,20 @@ def _take(fr: dict, idx: np.ndarray) -> dict:
     return out
 
 
-def _seg_dist2(X: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    d = b - a
-    L2 = float(d @ d)
-    t = np.clip((X - a) @ d / L2, 0.0, 1.0) if L2 > 0 else np.zeros(len(X))
-    r = X - (a + t[:, None] * d)
-    return (r * r).sum(1)
-
-
 def _within(p: np.ndarray, quad: bool, X: np.ndarray, r: float) -> np.ndarray:
-    """Points of ``X`` (N, 2) within ``r`` of the convex hull of line or quadratic ``p`` (3, 2)."""
-    r2 = r * r
+    """Points of ``X`` (N, 2) within ``r`` of the convex hull of line or quadratic ``p`` (3, 2) — of each
+    of its quarters' hulls (control triangles) for a quadratic."""
     if not quad:
-        return _seg_dist2(X, p[0], p[2]) <= r2
+        return curves.segment_distance(X, p[0], p[2]) <= r
     out = np.zeros(len(X), dtype=bool)
-    for t0, t1 in ((0.0, 0.25), (0.25, 0.5), (0.5, 0.75), (0.75, 1.0)):
-        # the quarter [t0, t1] as a quadratic: its ends and the crossing of their tangents
-        q0, q2 = _bez(p, t0), _bez(p, t1)
-        q1 = (1 - t1) * ((1 - t0) * p[0] + t0 * p[1]) + t1 * ((1 - t0) * p[1] + t0 * p[2])
-        near = np.minimum(np.minimum(_seg_dist2(X, q0, q1), _seg_dist2(X, q1, q2)), _seg_dist2(X, q2, q0)) <= r2
-        c = [(b[0] - a[0]) * (X[:, 1] - a[1]) - (b[1] - a[1]) * (X[:, 0] - a[0])
-             for a, b in ((q0, q1), (q1, q2), (q2, q0))]
-        inside = ((c[0] >= 0) & (c[1] >= 0) & (c[2] >= 0)) | ((c[0] <= 0) & (c[1] <= 0) & (c[2] <= 0))
-        out |= near | inside
+    for half in curves.quad_split(p, 0.5):
+        for q in curves.quad_split(half, 0.5):
+            edges = [(q[0], q[1]), (q[1], q[2]), (q[2], q[0])]
+            near = np.min([curves.segment_distance(X, a, b) for a, b in edges], axis=0) <= r
+            c = [(b[0] - a[0]) * (X[:, 1] - a[1]) - (b[1] - a[1]) * (X[:, 0] - a[0]) for a, b in edges]
+            inside = ((c[0] >= 0) & (c[1] >= 0) & (c[2] >= 0)) | ((c[0] <= 0) & (c[1] <= 0) & (c[2] <= 0))
+            out |= near | inside
     return out
-
-
-def _bez(p: np.ndarray, t: float) -> np.ndarray:
-    return (1 - t) ** 2 * p[0] + 2 * (1 - t) * t * p[1] + t * t * p[2]
 
 
 def texel_samples(x0: int, y0: int, tw: int, th: int, width: int, height: int, k: int) -> np.ndarray:
@@ -387,9 +374,9 @@ def _write(path: str | Path, pix: np.ndarray, attrs: dict[str, str], suffix: str
     if not ok:
         raise OSError(f"{path}: write failed ({out.geterror()})")
     # OpenImageIO's PNG writer reports a failed write (a full disk) only in geterror(): read it back
-    inp = oiio.ImageInput.open(str(path))
-    back = None if inp is None else inp.read_image(0, 0, 0, c, fmt)
-    if inp is not None:
-        inp.close()
-    if back is None or np.asarray(back).size != data.size:
+    try:
+        back, _ = images.read_pixels(path)
+    except InputError:
+        back = None
+    if back is None or back.shape != (h, w, c):
         raise OSError(f"{path}: write failed (the file does not read back)")

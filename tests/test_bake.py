@@ -244,7 +244,7 @@ def test_a_scale_that_fits_the_png_and_the_flags_that_read_it(tmp_path, capsys):
 CLEAN_CHAMFER_PX, CLEAN_HAUSDORFF_PX, CLEAN_SIZE_ERROR = 0.10, 1.35, 0.064
 
 
-@pytest.mark.parametrize("name", ["straight", "arcs"])
+@pytest.mark.parametrize("name", ["straight", "arcs", "bricks"])
 def test_bake_then_vectorize_gives_the_paths_back(tmp_path, capsys, name):
     case = synth.CASES[name]()
     src = tmp_path / f"{name}.paths.json"
@@ -259,6 +259,8 @@ def test_bake_then_vectorize_gives_the_paths_back(tmp_path, capsys, name):
     assert m["hausdorff_px"] <= CLEAN_HAUSDORFF_PX, m
     assert m["width_error_max"] <= CLEAN_SIZE_ERROR and m["depth_error_max"] <= CLEAN_SIZE_ERROR, m
     assert (m["paths"], m["lines"], m["quadratics"]) == (m["paths_truth"], m["lines_truth"], m["quadratics_truth"])
+    assert m["junctions_matched"] == m["junctions_truth"] == m["junctions_found"]  # the bricks' T junctions
+    assert m["ends_matched"] == m["ends_truth"] == m["ends_found"]
 
 
 def test_default_supersample_and_empty_scenes():
