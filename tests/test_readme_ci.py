@@ -51,6 +51,6 @@ def test_ci_installs_the_debian_packages_the_readme_names_and_runs_ruff():
     named = {pkg for found in re.findall(r"apt-get install ([a-z0-9 .-]+)`", section) for pkg in found.split()}
     loop = re.search(r"for pkg in ([a-z0-9 .-]+); do", script)
     assert loop and set(loop.group(1).split()) == named == {"libgl1", "libegl1", "libegl-mesa0", "libgl1-mesa-dri",
-                                                           "python3-venv"}
+                                                           "python3-venv", "chromium"}
     lines = [ln.strip() for ln in script.splitlines()]
     assert lines.index("ruff check .") > lines.index('eval "$cmd"')
