@@ -13,6 +13,8 @@ Modules and what they export (import from the module; this package imports nothi
 - :mod:`.exr` the texture file: ``write_encoded``, ``read_encoded``, ``Encoded``; :mod:`.decode` its
   decoder for tests and tools: ``decode``;
 - :mod:`.solid` the exact solid of ``docs/geometry.md`` (the CPU reference): ``Solid``, ``height_map``;
+- :mod:`.bake` that solid baked for other engines (``path-detail bake``): ``bake``, ``normal_map``,
+  ``write_height``, ``write_normal``, ``write_material``;
 - :mod:`.kernel` the mathematics every stage shares (curves, fitting, perturbations, sRGB, mesh helpers,
   the image reader; its ``__init__`` lists them);
 - :mod:`.errors` the one error hierarchy (``InputError``, ``ContextError``, ``ShaderError``, …);

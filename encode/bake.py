@@ -269,16 +269,23 @@ def bake(scene: Scene | Elements, width: int, height: int, supersample: int = DE
     return Baked(hm, mm, k, solid.h_min, solid.h_top, list(els.material_ids), len(tiles), empty)
 
 
-def normal_map(height: np.ndarray) -> np.ndarray:
+def normal_map(height: np.ndarray, band: int = 256) -> np.ndarray:
     """Unit tangent-space normals ``(H, W, 3) float32`` of a height map ``(H, W)`` (texture units, row 0 at
-    ``v = 1``): ``normalize(-∂h/∂u, -∂h/∂v, 1)`` by central differences (one-sided at the borders)."""
+    ``v = 1``): ``normalize(-∂h/∂u, -∂h/∂v, 1)`` by central differences (one-sided at the borders),
+    ``band`` rows at a time so that the temporaries stay small beside the result."""
     hm = np.asarray(height, dtype=np.float32)
     rows, cols = hm.shape
-    dh_du = np.gradient(hm, 1.0 / cols, axis=1) if cols > 1 else np.zeros_like(hm)
-    dh_dv = -np.gradient(hm, 1.0 / rows, axis=0) if rows > 1 else np.zeros_like(hm)  # rows go down in v
-    n = np.stack([-dh_du, -dh_dv, np.ones_like(hm)], axis=2)
-    n /= np.linalg.norm(n, axis=2, keepdims=True)
-    return n.astype(np.float32)
+    out = np.empty((rows, cols, 3), dtype=np.float32)
+    for r0 in range(0, rows, band):
+        r1 = min(rows, r0 + band)
+        a, b = max(0, r0 - 1), min(rows, r1 + 1)  # a row of context each side: central differences inside
+        part = hm[a:b]
+        dh_du = np.gradient(part, 1.0 / cols, axis=1) if cols > 1 else np.zeros_like(part)
+        dh_dv = -np.gradient(part, 1.0 / rows, axis=0) if b - a > 1 else np.zeros_like(part)  # rows go down in v
+        n = np.stack([-dh_du, -dh_dv, np.ones_like(part)], axis=2)[r0 - a : r0 - a + (r1 - r0)]
+        n /= np.linalg.norm(n, axis=2, keepdims=True)
+        out[r0:r1] = n
+    return out
 
 
 # --- the height encoding ------------------------------------------------------------------------------
@@ -333,10 +340,15 @@ def write_normal(path: str | Path, normals: np.ndarray, attributes: dict[str, st
                  suffix: str | None = None) -> None:
     """Normals as 16-bit PNG ``rgb = (n + 1) / 2`` or float EXR ``rgb = n`` (tangent space, OpenGL +Y)."""
     sfx = (suffix or Path(path).suffix).lower()
-    pix = normals if sfx == ".exr" else 0.5 * (normals + 1.0)
+    if sfx == ".exr":
+        pix = np.asarray(normals, dtype=np.float32)
+    else:  # 16-bit (n + 1) / 2, a band of rows at a time
+        pix = np.empty(normals.shape, dtype=np.uint16)
+        for r0 in range(0, len(normals), 256):
+            pix[r0 : r0 + 256] = np.round((normals[r0 : r0 + 256] + 1.0) * (0.5 * 65535.0))
     attrs = {"pathdetail:normal": "tangent space, +X = +u, +Y = +v (OpenGL), +Z out"
              + ("" if sfx == ".exr" else "; rgb = (n + 1) / 2"), **(attributes or {})}
-    _write(path, pix.astype(np.float32), attrs, suffix, ("R", "G", "B"))
+    _write(path, pix, attrs, suffix, ("R", "G", "B"), bits=None if sfx == ".exr" else 16)
 
 
 def write_material(path: str | Path, material: np.ndarray, count: int, attributes: dict[str, str] | None = None,
@@ -355,9 +367,10 @@ def _write(path: str | Path, pix: np.ndarray, attrs: dict[str, str], suffix: str
     sfx = (suffix or path.suffix).lower()
     h, w, c = pix.shape
     if bits is not None:  # integer data, written as is
-        fmt, data = ("uint8", pix.astype(np.uint8)) if bits == 8 else ("uint16", pix.astype(np.uint16))
+        fmt = "uint8" if bits == 8 else "uint16"
+        data = pix.astype(np.uint8 if bits == 8 else np.uint16, copy=False)
     elif sfx == ".exr":
-        fmt, data = "float", pix.astype(np.float32)
+        fmt, data = "float", pix.astype(np.float32, copy=False)
     else:
         fmt, data = "uint16", np.round(np.clip(pix, 0.0, 1.0) * 65535.0).astype(np.uint16)
     out = oiio.ImageOutput.create(sfx.lstrip("."))

@@ -133,6 +133,7 @@ def test_normals_are_the_height_gradient_and_follow_opengl():
     want = np.stack([-gx, gy, np.ones_like(gx)], axis=2)  # rows go down: dh/dv = -dh/drow
     want /= np.linalg.norm(want, axis=2, keepdims=True)
     np.testing.assert_allclose(nm, want, atol=1e-5)
+    assert np.array_equal(bk.normal_map(baked.height, band=7), nm)  # in bands of rows: the same normals
     us, vs = _texel_uv(n, n)
     r = int(np.argmin(np.abs(vs - 0.5)))
     # the groove's left facet (h falls toward +u) leans toward +u: the facet's own normal (D/W, 0, 1)
