@@ -43,7 +43,7 @@ DEFAULT_SUPERSAMPLE = 4
 #: texels per side of a tile: k² · TILE² samples are evaluated at once (≈ 262k at k = 4).
 TILE = 128
 #: bisection steps of :meth:`Solid.top` after its march: the march's step (the height range / 48) halved
-#: this often puts the top within 4e-8 of the height range, far below a 16-bit level and below the
+#: this often puts the top within 8e-8 of the height range, far below a 16-bit level and below the
 #: material test's offset :data:`FLIP_REL`.
 BISECT = 18
 #: the material of a sample is found by looking at ``top ± FLIP_REL · (h_top - h_min)``.
@@ -209,6 +209,7 @@ def surface(solid: Solid, X: np.ndarray, materials: bool = True) -> tuple[np.nda
 
 
 def _material(solid: Solid, X: np.ndarray, h: np.ndarray) -> np.ndarray:
+    """Material index (N,) of the facet under the top points ``(X, h)``: see :func:`surface`."""
     els = solid.els
     delta = FLIP_REL * max(solid.h_top - solid.h_min, 1e-6)
     mat = np.zeros(len(X), dtype=np.int64)
