@@ -271,3 +271,38 @@ def test_default_supersample_and_empty_scenes():
     empty = bk.bake(parse_scene(scene_doc([])).scene, 40, 30, supersample=2)
     assert empty.height.shape == (30, 40) and not empty.height.any() and not empty.material.any()
     assert empty.tiles_empty == empty.tiles == 1
+
+
+_LIMITED = ("import resource, runpy, sys; n = int(sys.argv[1]); resource.setrlimit(resource.RLIMIT_FSIZE, (n, n)); "
+            "sys.argv = ['path-detail', *sys.argv[2:]]; runpy.run_module('path_detail.cli.main', run_name='__main__')")
+
+
+def test_a_map_whose_write_fails_half_way_leaves_every_output_as_it_was(tmp_path):
+    """The operating system refuses the normal map part-way (RLIMIT_FSIZE between the sizes of the height
+    and material maps and the normal map's): the height and material maps, already written to their
+    temporary names, are not renamed into place either, and the error names the normal map."""
+    import os
+    import subprocess
+    import sys
+
+    src = tmp_path / "scene.paths.json"
+    src.write_text(json.dumps(_doc()))
+    args = ["bake", str(src), "--size", "48", "--supersample", "1"]
+    first = tmp_path / "first"
+    assert run([*args, "-o", str(first / "h.png"), "--normal", str(first / "n.png"),
+                "--material", str(first / "m.png")]) == 0
+    sizes = {p.name: p.stat().st_size for p in first.iterdir()}
+    assert sizes["n.png"] > max(sizes["h.png"], sizes["m.png"]) + 64
+    out = tmp_path / "out"
+    out.mkdir()
+    for name in ("h.png", "n.png", "m.png"):
+        (out / name).write_bytes(b"the previous result")
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    limit = max(sizes["h.png"], sizes["m.png"]) + 32
+    res = subprocess.run([sys.executable, "-c", _LIMITED, str(limit), *args, "-o", str(out / "h.png"),
+                          "--normal", str(out / "n.png"), "--material", str(out / "m.png")],
+                         capture_output=True, text=True, cwd=tmp_path, timeout=120, env=dict(os.environ))
+    assert res.returncode == 2, res.stderr
+    assert "Traceback" not in res.stderr
+    assert res.stderr.splitlines()[-1].startswith(f"error: {out / 'n.png'}: "), res.stderr
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
