@@ -221,6 +221,8 @@ class Viewer {
     this.material.setOptions({aa: s.aa, shadows: s.shadows, curved: s.curved, aov: s.aov !== 'color'});
     this.material.setLight(...s.light);
     if (this.relief) { this.relief.setOptions({shadows: s.shadows}); this.relief.setLight(...s.light); }
+    // the variant the next frame compiles (pathDetail.defines: the one the last frame drew)
+    if (window.pathDetail) window.pathDetail.requested = {...this.material.defines};
     this.request();
   }
 
