@@ -39,6 +39,7 @@ class EncodeResult:
             "kb": round(self.encoded.nbytes / 1024, 2),
             "grid_bytes": int(g.nbytes),
             "data_bytes": int(d.nbytes),
+            "far_bytes": self.encoded.far_nbytes,
             "elements": int(self.encoded.meta["elements"]),
             "paths": int(self.stats.get("paths", 0)),
             **{k: v for k, v in self.stats.items() if k != "paths"},
@@ -75,9 +76,11 @@ def encode_scene(
     grid: str | int | tuple[int, int] | None = None,
     margin_cells: float = tol.AA_MARGIN_CELLS,
     source: str = "",
+    far: bool = False,
 ) -> EncodeResult:
     """Encode a validated scene. ``grid`` overrides the automatic resolution; ``margin_cells`` is the
-    antialiasing margin in cells added to every footprint."""
+    antialiasing margin in cells added to every footprint; ``far`` adds the far-view pyramid
+    (``encode.prefilter``; skipped with a warning above ``prefilter.MAX_ELEMENTS`` elements)."""
     t0 = time.perf_counter()
     if margin_cells < 0:
         raise InputError(f"--margin must be >= 0 (got {margin_cells})", location="--margin")
@@ -106,14 +109,24 @@ def encode_scene(
     lists = order_cells(cells, elems, els)
     packed = pack(scene, els, lists, nu, nv)
     packed.meta["source"] = Path(source).name if source else ""
+    far_level = None
+    warnings = list(els.warnings)
+    if far:
+        from . import prefilter
+
+        if els.n <= prefilter.MAX_ELEMENTS:
+            far_level, far_meta = prefilter.build_far(scene, els, nu, nv)
+            packed.meta.update(far_meta)
+        else:
+            warnings.append(f"no far-view pyramid: {els.n} elements (more than {prefilter.MAX_ELEMENTS})")
     stats: dict[str, int | float] = {"paths": len(scene.paths), "cap_elements": int(els.cap.sum())}
     stats.update(els.stats)
     stats.update(packed.stats)
     return EncodeResult(
-        encoded=Encoded(packed.grid, packed.data, packed.meta),
+        encoded=Encoded(packed.grid, packed.data, packed.meta, far=far_level),
         elements=els,
         stats=stats,
-        warnings=list(els.warnings),
+        warnings=warnings,
         seconds=time.perf_counter() - t0,
     )
 
@@ -129,8 +142,10 @@ def load_any(path: str | Path) -> LoadedScene:
 
 
 def encode_file(path: str | Path, **kw) -> EncodeResult:
-    """Load (paths.json or .svg), validate and encode; warnings from loading are carried along."""
+    """Load (paths.json or .svg), validate and encode (with the far-view pyramid unless ``far=False``);
+    warnings from loading are carried along."""
     t0 = time.perf_counter()
+    kw.setdefault("far", True)
     loaded = load_any(path)
     res = encode_scene(loaded.scene, source=str(path), **kw)
     res.warnings = loaded.warnings + res.warnings

@@ -1,6 +1,9 @@
-"""Write and read the encoded textures: one OpenEXR file, part 0 ``grid`` and part 1 ``data``.
+"""Write and read the encoded textures: one OpenEXR file, part 0 ``grid``, part 1 ``data`` and, where the
+encoder built the far-view pyramid (``encode.prefilter``), part 2 ``far``.
 
-Both parts are RGBA float32 with the same display window (OpenImageIO writes multi-part EXR only then).
+``grid`` and ``data`` are RGBA float32, ``far`` 8 half-float channels (level 0 of the pyramid; the
+levels below are rebuilt on load); all parts share one display window (OpenImageIO writes multi-part
+EXR only then).
 Metadata lives in header attributes prefixed ``pathdetail:`` (docs/format.md).
 """
 
@@ -27,15 +30,32 @@ class Encoded:
     grid: np.ndarray  # (nv, nu, 4) float32, row j = v cell j
     data: np.ndarray  # (H, W, 4) float32
     meta: dict[str, int | float | str]
+    far: np.ndarray | None = None  # (h, w, 8) float32: level 0 of the far-view pyramid, row j = v texel j
+
+    @property
+    def far_nbytes(self) -> int:
+        """Bytes of the far pyramid on the GPU: every level, two RGBA half-float textures."""
+        if self.far is None:
+            return 0
+        from .prefilter import level_sizes
+
+        return sum(w * h * 8 * 2 for w, h in level_sizes(self.far.shape[1], self.far.shape[0]))
 
     @property
     def nbytes(self) -> int:
-        return int(self.grid.nbytes + self.data.nbytes)
+        """Texture bytes the renderer uploads: grid, data and (if any) the far pyramid's levels."""
+        return int(self.grid.nbytes + self.data.nbytes) + self.far_nbytes
 
 
 def _spec(name: str, arr: np.ndarray, full: tuple[int, int]) -> oiio.ImageSpec:
     h, w = arr.shape[:2]
-    spec = oiio.ImageSpec(w, h, 4, oiio.FLOAT)
+    if name == "far":
+        from .prefilter import CHANNELS
+
+        spec = oiio.ImageSpec(w, h, len(CHANNELS), oiio.HALF)
+        spec.channelnames = tuple(f"far.{c}" for c in CHANNELS)
+    else:
+        spec = oiio.ImageSpec(w, h, 4, oiio.FLOAT)
     spec.full_x, spec.full_y = 0, 0
     spec.full_width, spec.full_height = full
     spec.attribute("oiio:subimagename", name)
@@ -47,8 +67,9 @@ def write_encoded(path: str | os.PathLike[str], enc: Encoded) -> None:
     """Write atomically: a temporary file beside ``path`` renamed onto it once complete."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    full = (max(enc.grid.shape[1], enc.data.shape[1]), max(enc.grid.shape[0], enc.data.shape[0]))
-    specs = (_spec("grid", enc.grid, full), _spec("data", enc.data, full))
+    parts = [("grid", enc.grid), ("data", enc.data)] + ([("far", enc.far)] if enc.far is not None else [])
+    full = (max(a.shape[1] for _, a in parts), max(a.shape[0] for _, a in parts))
+    specs = tuple(_spec(name, arr, full) for name, arr in parts)
     for spec in specs:
         for k, v in enc.meta.items():
             spec.attribute(PREFIX + k, v if isinstance(v, str | float) else int(v))
@@ -58,9 +79,12 @@ def write_encoded(path: str | os.PathLike[str], enc: Encoded) -> None:
         out = oiio.ImageOutput.create(tmp)
         if out is None or not out.open(tmp, specs):
             raise OSError(f"{path}: cannot write EXR: {oiio.geterror()}")
-        ok = out.write_image(np.ascontiguousarray(enc.grid, dtype=np.float32))
-        ok = ok and out.open(tmp, specs[1], "AppendSubimage")
-        ok = ok and out.write_image(np.ascontiguousarray(enc.data, dtype=np.float32))
+        ok = True
+        for k, (name, arr) in enumerate(parts):
+            if k:
+                ok = ok and out.open(tmp, specs[k], "AppendSubimage")
+            dtype = np.float16 if name == "far" else np.float32
+            ok = ok and out.write_image(np.ascontiguousarray(arr, dtype=dtype))
         out.close()
         if not ok:
             raise OSError(f"{path}: cannot write EXR: {out.geterror()}")
@@ -91,10 +115,27 @@ def read_encoded(path: str | os.PathLike[str]) -> Encoded:
                         meta[attr.name[len(PREFIX):]] = attr.value
             arr = inp.read_image(sub, 0, 0, 4, "float")
             parts.append(np.asarray(arr, dtype=np.float32).reshape(spec.height, spec.width, 4))
+        far = _read_far(inp, path)
     finally:
         inp.close()
     if meta.get("format") != "path-detail/textures":
         raise EncodedReadError.at(path, "not a path-detail texture file (no pathdetail:format attribute)")
     if int(meta.get("version", 0)) != 1:
         raise EncodedReadError.at(path, f"texture layout version {meta.get('version')} is not supported (expected 1)")
-    return Encoded(grid=parts[0], data=parts[1], meta=meta)
+    return Encoded(grid=parts[0], data=parts[1], meta=meta, far=far)
+
+
+def _read_far(inp: oiio.ImageInput, path: str | os.PathLike[str]) -> np.ndarray | None:
+    """Part 2 ``far`` (channels picked by name), or None where the file has none."""
+    from .prefilter import CHANNELS
+
+    if not inp.seek_subimage(2, 0):
+        return None
+    spec = inp.spec()
+    names = list(spec.channelnames)
+    want = [f"far.{c}" for c in CHANNELS]
+    if spec.getattribute("oiio:subimagename") != "far" or any(w not in names for w in want):
+        raise EncodedReadError.at(path, "not a path-detail texture file (part 2 is not the far pyramid)")
+    arr = np.asarray(inp.read_image(2, 0, 0, spec.nchannels, "float"), dtype=np.float32)
+    arr = arr.reshape(spec.height, spec.width, spec.nchannels)
+    return np.ascontiguousarray(arr[..., [names.index(w) for w in want]])

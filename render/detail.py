@@ -43,6 +43,7 @@ class Detail:
     data: np.ndarray
     meta: dict[str, Any] = field(default_factory=dict)
     source: str = ""
+    far: np.ndarray | None = None  # (h, w, 8) float32: level 0 of the far-view pyramid (encode.prefilter)
     encoded_from: str | None = None  # the paths.json / svg this was encoded from, if any
     cache: str | None = None  # the cache file used, if any
 
@@ -77,7 +78,10 @@ class Detail:
         return Material(tuple(map(float, a[:3])), tuple(map(float, b[:3])), max(float(a[3]), 1.0))
 
     def upload(self, ctx: moderngl.Context, program: moderngl.Program) -> list[moderngl.Texture]:
-        """Create the two float textures (nearest, texelFetch) and bind the samplers to units 0 and 1."""
+        """Create the two float textures (nearest, texelFetch) and bind the samplers to units 0 and 1; with
+        a far pyramid, also its two mipmapped RGBA half-float textures (every level of
+        ``encode.prefilter.levels``; trilinear) on units 2 and 3. Every variant gets the same
+        textures (the detail's memory); only ``VARIANT_FAR`` reads the last two."""
         m, n = self.grid.shape[:2]
         h, w = self.data.shape[:2]
         grid = ctx.texture((n, m), 4, np.ascontiguousarray(self.grid, dtype=np.float32).tobytes(), dtype="f4")
@@ -89,7 +93,31 @@ class Detail:
             program["u_grid"].value = 0
         if "u_data" in program:
             program["u_data"].value = 1
-        return [grid, data]
+        if self.far is None:
+            return [grid, data]
+        return [grid, data, *self._upload_far(ctx, program)]
+
+    def _upload_far(self, ctx: moderngl.Context, program: moderngl.Program) -> list[moderngl.Texture]:
+        from path_detail.encode.prefilter import levels
+
+        chain = levels(self.far)
+        h, w = chain[0].shape[:2]
+        out = []
+        for half, unit in ((slice(0, 4), 2), (slice(4, 8), 3)):
+            tex = ctx.texture((w, h), 4, np.ascontiguousarray(chain[0][..., half], dtype=np.float16).tobytes(),
+                              dtype="f2")
+            tex.build_mipmaps()  # allocates the chain; each level is then the box reduction's own
+            for k, level in enumerate(chain[1:], start=1):
+                tex.write(np.ascontiguousarray(level[..., half], dtype=np.float16).tobytes(), level=k)
+            tex.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
+            tex.anisotropy = 1.0  # the shader takes its own taps along the footprint (llvmpipe's
+            # anisotropic filtering keeps to level 0 under textureGrad)
+            tex.repeat_x = tex.repeat_y = False
+            name = f"u_far{unit - 2}"
+            if name in program:
+                program[name].value = unit
+            out.append(tex)
+        return out
 
     def set_uniforms(self, setter: Callable[[str, object], None]) -> None:
         m, n = self.grid.shape[:2]
@@ -100,6 +128,9 @@ class Detail:
         setter("u_sections", (profiles, materials, perturbations))
         setter("u_h_top", float(h_top))
         setter("u_h_min", float(h_min))
+        if self.far is not None:
+            pal = [int(x) for x in str(self.meta.get("far_materials", "0,0")).split(",")][:2]
+            setter("u_far_materials", tuple(materials + 2 * k for k in (pal + pal[:1] + [0, 0])[:2]))
 
 
 def variant_defines(
@@ -133,6 +164,10 @@ def variant_defines(
         defines["CONFIG_MAX_STEPS"] = 2 * (n + m) + 8
     defines.update(VARIANT_AA=int(aa), VARIANT_SHADOWS=int(shadows), VARIANT_CURVED=int(curved),
                    VARIANT_AOV=int(aovs))
+    if aa and detail is not None and detail.far is not None:
+        # far views: with --aa wherever the detail carries its pyramid (a zoom can reach any footprint;
+        # pixels whose footprint stays within a cell never read it)
+        defines["VARIANT_FAR"] = 1
     if profile_stage:
         defines["CONFIG_PROFILE_STAGE"] = int(profile_stage)
     if aa and detail is not None:
@@ -209,11 +244,16 @@ def as_detail(result: Any, source: str = "") -> Detail:
         data = result.data
         meta = getattr(result, "meta", None) or getattr(result, "metadata", None) or {}
     meta = {str(k).removeprefix("pathdetail:"): v for k, v in dict(meta).items()}
+    far = None if isinstance(result, tuple) else getattr(result, "far", None)
     grid = np.asarray(grid, dtype=np.float32)
     data = np.asarray(data, dtype=np.float32)
     if grid.ndim != 3 or grid.shape[2] != 4 or data.ndim != 3 or data.shape[2] != 4:
         raise InputError(f"{source}: grid and data must be RGBA images")
-    return Detail(grid=grid, data=data, meta=meta, source=source)
+    if far is not None:
+        far = np.asarray(far, dtype=np.float32)
+        if far.ndim != 3 or far.shape[2] != 8:
+            raise InputError(f"{source}: the far pyramid must have 8 channels")
+    return Detail(grid=grid, data=data, meta=meta, source=source, far=far)
 
 
 def load_detail(path: str | Path, **encode_options: Any) -> Detail:

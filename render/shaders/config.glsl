@@ -26,6 +26,9 @@
 #ifndef VARIANT_AA
 #define VARIANT_AA 0          // approximate antialiasing (section 5.7)
 #endif
+#ifndef VARIANT_FAR
+#define VARIANT_FAR 0         // with VARIANT_AA: footprints wider than a cell read the far-view pyramid
+#endif
 #ifndef VARIANT_SHADOWS
 #define VARIANT_SHADOWS 1     // trace the visible point towards the light (section 5.6)
 #endif

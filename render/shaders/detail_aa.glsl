@@ -8,7 +8,13 @@
 //    rays at u_aa_offsets, evaluated in this cell as its elements are decoded.
 // Region sampling removes its share of the footprint, supersampling the share of its samples that hit;
 // what is left when the ray reaches the base is the base surface.
+// Where the footprint covers more than a cell (VARIANT_FAR), the far-view pyramid is blended in by
+// footprint size (detail_filtered.glsl); pixels whose footprint is all pyramid skip the walk.
 // Included by detail.glsl when VARIANT_AA.
+
+#if VARIANT_FAR
+#include "detail_filtered.glsl"
+#endif
 
 uniform vec2 u_aa_offsets[CONFIG_AA_SAMPLES];  // sub-pixel sample offsets in pixels, in (-0.5, 0.5)^2
 
@@ -336,6 +342,10 @@ bool base_crossing(SurfaceFrame sf, CellRay cr, out vec3 pos) {
 
 // The antialiased colour of the fragment; the AOVs are those of its largest contribution.
 DetailHit detail_aa(SurfaceFrame sf, vec4 duv) {
+#if VARIANT_FAR
+    float far_w = far_weight(duv);
+    if (far_w >= 1.0) return detail_far(sf, duv);
+#endif
     Walk w = walk_begin(sf.uv, u_h_top, sf.dir, sf.kappa_dir);
     float remain = 1.0;       // the share of the footprint still to cover
     vec3 acc = vec3(0.0);
@@ -436,5 +446,8 @@ DetailHit detail_aa(SurfaceFrame sf, vec4 duv) {
     }
     hit = shade_point(sf, pick.pos, pick.info, 1.0);
     hit.color = acc / max(1.0 - remain, 1e-6);
+#if VARIANT_FAR
+    if (far_w > 0.0) hit.color = mix(hit.color, detail_far(sf, duv).color, far_w);
+#endif
     return hit;
 }
