@@ -24,7 +24,8 @@ def dot_rows(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Row-wise dot products of ``(..., 2)`` arrays (broadcast), bit for bit numpy's 1-D ``@`` (which goes
     through BLAS ``ddot`` and may fuse the multiply-add): a stacked ``matmul`` of 1×2 by 2×1 takes the same
     path."""
-    a, b = np.broadcast_arrays(a, b)
+    if a.shape != b.shape:
+        a, b = np.broadcast_arrays(a, b)
     return np.matmul(a[..., None, :], b[..., :, None])[..., 0, 0]
 
 
