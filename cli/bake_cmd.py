@@ -107,12 +107,11 @@ def bake(
 
         baked = bk.bake(els, width, height, supersample=k, materials=material is not None, on_tile=on_tile)
     t_bake = time.perf_counter() - t0
-    normals = bk.normal_map(baked.height) if normal is not None else None
     meta = {"pathdetail:source": source.name, "pathdetail:supersample": str(k)}
     with contextlib.ExitStack() as stack:  # every file written to its temporary name before any is renamed
         bk.write_height(stack.enter_context(atomic_output(dest)), baked.height, mid_level, scale, meta)
-        if normals is not None:
-            bk.write_normal(stack.enter_context(atomic_output(normal)), normals, meta)
+        if normal is not None:
+            bk.write_normal(stack.enter_context(atomic_output(normal)), baked.height, meta)
         if baked.material is not None:
             bk.write_material(stack.enter_context(atomic_output(material)), baked.material,
                               1 + len(baked.material_ids), meta)

@@ -274,9 +274,16 @@ def normal_map(height: np.ndarray, band: int = 256) -> np.ndarray:
     """Unit tangent-space normals ``(H, W, 3) float32`` of a height map ``(H, W)`` (texture units, row 0 at
     ``v = 1``): ``normalize(-∂h/∂u, -∂h/∂v, 1)`` by central differences (one-sided at the borders),
     ``band`` rows at a time so that the temporaries stay small beside the result."""
+    out = np.empty((*np.shape(height), 3), dtype=np.float32)
+    for r0, r1, n in _normal_bands(height, band):
+        out[r0:r1] = n
+    return out
+
+
+def _normal_bands(height: np.ndarray, band: int):
+    """``(r0, r1, normals of rows r0..r1 (r1 - r0, W, 3) float32)`` over the map, ``band`` rows each."""
     hm = np.asarray(height, dtype=np.float32)
     rows, cols = hm.shape
-    out = np.empty((rows, cols, 3), dtype=np.float32)
     for r0 in range(0, rows, band):
         r1 = min(rows, r0 + band)
         a, b = max(0, r0 - 1), min(rows, r1 + 1)  # a row of context each side: central differences inside
@@ -285,8 +292,7 @@ def normal_map(height: np.ndarray, band: int = 256) -> np.ndarray:
         dh_dv = -np.gradient(part, 1.0 / rows, axis=0) if b - a > 1 else np.zeros_like(part)  # rows go down in v
         n = np.stack([-dh_du, -dh_dv, np.ones_like(part)], axis=2)[r0 - a : r0 - a + (r1 - r0)]
         n /= np.linalg.norm(n, axis=2, keepdims=True)
-        out[r0:r1] = n
-    return out
+        yield r0, r1, n
 
 
 # --- the height encoding ------------------------------------------------------------------------------
@@ -337,19 +343,18 @@ def write_height(path: str | Path, height: np.ndarray, mid_level: float, scale: 
     _write(path, values[:, :, None], attrs, suffix, ("Y",))
 
 
-def write_normal(path: str | Path, normals: np.ndarray, attributes: dict[str, str] | None = None,
-                 suffix: str | None = None) -> None:
-    """Normals as 16-bit PNG ``rgb = (n + 1) / 2`` or float EXR ``rgb = n`` (tangent space, OpenGL +Y)."""
+def write_normal(path: str | Path, height: np.ndarray, attributes: dict[str, str] | None = None,
+                 suffix: str | None = None, band: int = 256) -> None:
+    """The normals of the height map ``height`` (:func:`normal_map`) as 16-bit PNG ``rgb = (n + 1) / 2`` or
+    float EXR ``rgb = n`` (tangent space, OpenGL +Y), computed and quantized ``band`` rows at a time."""
     sfx = (suffix or Path(path).suffix).lower()
-    if sfx == ".exr":
-        pix = np.asarray(normals, dtype=np.float32)
-    else:  # 16-bit (n + 1) / 2, a band of rows at a time
-        pix = np.empty(normals.shape, dtype=np.uint16)
-        for r0 in range(0, len(normals), 256):
-            pix[r0 : r0 + 256] = np.round((normals[r0 : r0 + 256] + 1.0) * (0.5 * 65535.0))
+    exr = sfx == ".exr"
+    pix = np.empty((*np.shape(height), 3), dtype=np.float32 if exr else np.uint16)
+    for r0, r1, n in _normal_bands(height, band):
+        pix[r0:r1] = n if exr else np.round((n + 1.0) * (0.5 * 65535.0))
     attrs = {"pathdetail:normal": "tangent space, +X = +u, +Y = +v (OpenGL), +Z out"
-             + ("" if sfx == ".exr" else "; rgb = (n + 1) / 2"), **(attributes or {})}
-    _write(path, pix, attrs, suffix, ("R", "G", "B"), bits=None if sfx == ".exr" else 16)
+             + ("" if exr else "; rgb = (n + 1) / 2"), **(attributes or {})}
+    _write(path, pix, attrs, suffix, ("R", "G", "B"), bits=None if exr else 16)
 
 
 def write_material(path: str | Path, material: np.ndarray, count: int, attributes: dict[str, str] | None = None,
@@ -387,10 +392,21 @@ def _write(path: str | Path, pix: np.ndarray, attrs: dict[str, str], suffix: str
     out.close()
     if not ok:
         raise OSError(f"{path}: write failed ({out.geterror()})")
-    # OpenImageIO's PNG writer reports a failed write (a full disk) only in geterror(): read it back
+    # OpenImageIO's PNG writer reports a failed write (a full disk) only in geterror(): read it back, in bands
     try:
-        back, _ = images.read_pixels(path)
+        inp = images.open_image(path)
     except InputError:
-        back = None
-    if back is None or back.shape != (h, w, c):
+        inp = None
+    ok = inp is not None
+    if inp is not None:
+        try:
+            spec = inp.spec()
+            ok = (spec.width, spec.height, spec.nchannels) == (w, h, c)
+            for y0 in range(0, h, 256) if ok else ():
+                if inp.read_scanlines(0, 0, y0, min(h, y0 + 256), 0, 0, c, spec.format) is None:
+                    ok = False
+                    break
+        finally:
+            inp.close()
+    if not ok:
         raise OSError(f"{path}: write failed (the file does not read back)")
