@@ -190,9 +190,10 @@ class Renderer:
         w, h = size
         count = 4 if self.options.aovs else 1
         self.msaa = self.options.coverage_samples
-        if self.msaa and not 2 <= self.msaa <= self.ctx.max_samples:
-            raise UsageError(f"msaa {self.msaa}: this GL ({gl_renderer(self.ctx)}) takes 2 to "
-                             f"{self.ctx.max_samples} samples per pixel (0: off)")
+        allowed = [n for n in (2, 4, 8, 16) if n <= self.ctx.max_samples]
+        if self.msaa and self.msaa not in allowed:
+            raise UsageError(f"msaa {self.msaa}: this GL ({gl_renderer(self.ctx)}) takes "
+                             f"{', '.join(map(str, allowed))} samples per pixel (0: off)")
         self._targets = [self.ctx.texture((w, h), 4, dtype="f4") for _ in range(count)]
         self._extra: list = []  # the MSAA path's own GL objects, released with the renderer
         if not self.msaa:

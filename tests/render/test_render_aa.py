@@ -1,19 +1,22 @@
 """``--aa`` (section 5.7): region sampling of isolated features and in-walk supersampling where CSG is
 needed, measured against point sampling and the converged reference (the point-sampling shader at 64
-stratified samples per pixel). Errors are mean FLIP over the pixels the mesh covers fully in every
-reference sample (the mesh silhouette is not the detail's to antialias)."""
+stratified samples per pixel). Errors of the detail are mean FLIP over the pixels the mesh covers fully in
+every reference sample; the mesh's outline (multisampled coverage, ``RenderOptions.msaa``) is held to 16
+spp by sRGB RMSE over the pixels it crosses."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
-from scipy.ndimage import binary_erosion
+from scipy.ndimage import binary_dilation, binary_erosion
 
 from path_detail.encode.encoder import encode_scene
+from path_detail.encode.errors import UsageError
 from path_detail.encode.paths import parse_scene
 from path_detail.render.camera import orbit_camera
 from path_detail.render.compare import flip_error
 from path_detail.render.detail import as_detail, find_sidecar, load_detail
+from path_detail.render.image import linear_to_srgb
 from path_detail.render.mesh import load_mesh
 from path_detail.render.renderer import Renderer, RenderOptions
 
@@ -168,3 +171,113 @@ def test_aa_specialized_and_generic_give_the_same_pixels(ctx, name):
     np.testing.assert_array_equal(fa.hit[..., 2], fb.hit[..., 2])
     a.release()
     b.release()
+
+
+# --- the outline: multisampled coverage (RenderOptions.msaa, on with --aa) ------------------------------------
+
+
+def _outline(coverage: np.ndarray) -> np.ndarray:
+    """Pixels the mesh covers in part (``coverage`` strictly between 0 and 1), grown by a pixel."""
+    return binary_dilation((coverage > 0.0) & (coverage < 1.0), iterations=1)
+
+
+def _srgb_rmse(a: np.ndarray, b: np.ndarray, mask: np.ndarray) -> float:
+    d = linear_to_srgb(a[..., :3]) - linear_to_srgb(b[..., :3])
+    return float(np.sqrt(np.mean(d[mask] ** 2)))
+
+
+@pytest.mark.parametrize("model", ["plane", "cylinder"])
+def test_msaa_leaves_pixels_inside_the_mesh_as_they_were(ctx, model, tmp_path, monkeypatch):
+    monkeypatch.setenv("PATH_DETAIL_CACHE", str(tmp_path))
+    mesh = load_mesh(SAMPLES / f"{model}.obj")
+    detail = load_detail(find_sidecar(mesh.source))
+    cam = orbit_camera(mesh.centre, mesh.radius, (30.0, 35.0, 2.0), 35.0, (48, 48))
+    frames = {}
+    for msaa in (None, 0):
+        r = Renderer(mesh, (48, 48), detail, RenderOptions(aa=True, msaa=msaa), ctx=ctx)
+        assert r.msaa == (4 if msaa is None else 0)
+        frames[msaa] = r.render(cam, LIGHT)
+        r.release()
+    new, old = frames[None], frames[0]
+    # the detail is shaded once per pixel either way: where the 3x3 neighbourhood is covered, bit for bit
+    inside = binary_erosion(old.color[..., 3] > 0.999, structure=np.ones((3, 3)), border_value=0)
+    assert inside.sum() > 300
+    for a, b in zip((new.color, new.hit, new.normal, new.tnormal), (old.color, old.hit, old.normal, old.tnormal),
+                    strict=True):
+        np.testing.assert_array_equal(a[inside], b[inside])
+    # and the outline is blended: fractional coverage, in quarters
+    partial = (new.color[..., 3] > 0.0) & (new.color[..., 3] < 1.0)
+    assert partial.sum() > 20
+    assert set(np.unique(new.color[..., 3])) <= {0.0, 0.25, 0.5, 0.75, 1.0}
+    assert set(np.unique(old.color[..., 3])) <= {0.0, 1.0}
+
+
+@pytest.fixture(scope="module")
+def sphere_groove():
+    # one groove around the sphere: a small shader variant (fast to compile), detail up to the outline
+    mesh = load_mesh(SAMPLES / "sphere.obj")
+    doc = scene_doc([line_path((-0.5, 0.45), (1.5, 0.55), caps="none", width=0.5)])
+    return mesh, _encoded(doc)
+
+
+#: the sphere's outline under --aa against 16 spp: sRGB RMSE over the outline pixels (measured 0.029 at 48²;
+#: point sampling 0.103, --aa without MSAA 0.102)
+SPHERE_OUTLINE_RMSE = 0.04
+
+
+def test_sphere_outline_under_aa_is_near_16_spp(ctx, sphere_groove):
+    mesh, detail = sphere_groove
+    size = (48, 48)
+    cam = orbit_camera(mesh.centre, mesh.radius, (30.0, 35.0, 3.0), 35.0, size)
+    plain = Renderer(mesh, size, detail, RenderOptions(), ctx=ctx)
+    ss16 = plain.render(cam, LIGHT, samples=16)
+    point = plain.render(cam, LIGHT)
+    plain.release()
+    out = {}
+    for msaa in (None, 0):
+        r = Renderer(mesh, size, detail, RenderOptions(aa=True, msaa=msaa), ctx=ctx)
+        out[msaa] = r.render(cam, LIGHT)
+        r.release()
+    outline = _outline(ss16.color[..., 3])
+    assert outline.sum() > 80
+    err = {k: _srgb_rmse(ss16.color, f.color, outline) for k, f in (("aa", out[None]), ("aa0", out[0]),
+                                                                      ("point", point))}
+    assert err["aa"] < SPHERE_OUTLINE_RMSE, err
+    assert err["aa"] < 0.7 * err["aa0"] and err["aa"] < 0.7 * err["point"], err
+    # coverage: 4 samples against 16 (measured RMS difference 0.057; a point-sampled outline's is ~0.3)
+    cov = np.sqrt(np.mean((out[None].color[..., 3] - ss16.color[..., 3])[outline] ** 2))
+    assert cov < 0.08, cov
+
+
+def test_msaa_aovs_are_one_pixel_centres_never_averaged(ctx, sphere_groove):
+    mesh, detail = sphere_groove
+    cam = orbit_camera(mesh.centre, mesh.radius, (30.0, 35.0, 3.0), 35.0, (40, 40))
+    r = Renderer(mesh, (40, 40), detail, RenderOptions(aa=True), ctx=ctx)
+    f = r.render(cam, LIGHT)
+    r.release()
+    cov = f.color[..., 3]
+    np.testing.assert_array_equal(f.hit[..., 3], cov)
+    ids = f.hit[..., 2]
+    assert np.array_equal(ids, np.round(ids))  # ids picked, not blended
+    assert (ids[cov > 0] >= -1).all() and (ids[cov == 0] == -2).all()
+    n = np.linalg.norm(f.normal[..., :3], axis=-1)[cov > 0]
+    np.testing.assert_allclose(n, 1.0, atol=1e-3)
+    assert ((cov > 0) & (cov < 1)).sum() > 20
+
+
+def test_msaa_colour_alone_is_the_same_colour(ctx, bricks):
+    mesh, detail = bricks
+    cam = orbit_camera(mesh.centre, mesh.radius, (30.0, 35.0, 2.0), 35.0, (40, 40))
+    frames = []
+    for aovs in (True, False):
+        r = Renderer(mesh, (40, 40), detail, RenderOptions(aa=True, aovs=aovs), ctx=ctx)
+        frames.append(r.render(cam, LIGHT))
+        r.release()
+    np.testing.assert_array_equal(frames[0].color, frames[1].color)
+
+
+@pytest.mark.parametrize("msaa", [1, 3, 64])
+def test_msaa_refuses_sample_counts_the_gl_does_not_take(ctx, msaa):
+    mesh = load_mesh(PLANE)
+    with pytest.raises(UsageError, match="msaa"):
+        Renderer(mesh, (8, 8), None, RenderOptions(msaa=msaa), ctx=ctx)
