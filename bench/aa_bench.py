@@ -120,7 +120,7 @@ def sweep_main(args: argparse.Namespace) -> int:
     for name in ("size", "frames", "reference_samples"):
         if getattr(args, name) is not None:
             setattr(settings, name, getattr(args, name))
-    total = len(settings.scenes) * len(aa_sweep.views(settings))
+    total = len(settings.scenes) * len(aa_sweep.views(settings)) + 1  # + the chart edges
     with Progress() as progress:
         task = progress.add_task("aa sweep", total=total)
 

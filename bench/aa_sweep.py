@@ -129,13 +129,15 @@ def run_sweep(settings: SweepSettings, advance: Callable[[str], None] = lambda _
     t0 = time.perf_counter()
     for name in settings.scenes:
         scenes[name] = sweep_scene(ctx, name, settings, rows, advance)
+    advance("chart edges")
+    charts = chart_edges(ctx, settings)
     return {"gl_renderer": gl_renderer(ctx), "size": settings.size, "reference_samples": settings.reference_samples,
             "frames": settings.frames, "light": list(DEFAULT_LIGHT), "fov": DEFAULT_FOV, "azimuth": AZIMUTH,
             "elevation": ELEVATION, "grazing_distance": GRAZING_DISTANCE, "distances": list(settings.distances),
             "elevations": list(settings.elevations), "interior_erosion": INTERIOR_EROSION,
             "seconds": round(time.perf_counter() - t0, 1),
             "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
-            "scenes": scenes, "rows": rows, "targets": targets(rows, scenes)}
+            "scenes": scenes, "rows": rows, "targets": targets(rows, scenes), "chart_edges": charts}
 
 
 class _PathRenderers:
@@ -212,6 +214,76 @@ def sweep_scene(ctx, name: str, settings: SweepSettings, rows: list[dict], advan
     paths.release()
     methods.release()
     return info
+
+
+CHART_SCENE = ("rounded_box.obj", None)
+CHART_VIEW = (30.0, 35.0, 2.0)
+
+
+def seam_pixels(mesh, camera, eye_distance: np.ndarray) -> np.ndarray:
+    """``(H, W) bool``: pixels a visible UV chart edge of ``mesh`` crosses (an edge whose two faces give
+    its ends different UVs), grown by a pixel. ``eye_distance`` ``(H, W)``: the frame's ``hit[..., 1]``,
+    to drop edges hidden behind the surface."""
+    from scipy.ndimage import binary_dilation
+
+    key = np.round(mesh.positions.astype(np.float64), 5)
+    pos_id = np.unique(key, axis=0, return_inverse=True)[1].reshape(-1)
+    seen: dict[tuple[int, int], tuple[int, int]] = {}
+    seams = []
+    for face in mesh.faces:
+        for a, b in ((face[0], face[1]), (face[1], face[2]), (face[2], face[0])):
+            pa, pb = pos_id[a], pos_id[b]
+            k, ends = ((pa, pb), (a, b)) if pa < pb else ((pb, pa), (b, a))
+            if k in seen:
+                o = seen[k]
+                same = np.allclose(mesh.uvs[o[0]], mesh.uvs[ends[0]]) and np.allclose(mesh.uvs[o[1]], mesh.uvs[ends[1]])
+                if not same:
+                    seams.append(ends)
+            else:
+                seen[k] = ends
+    h, w = eye_distance.shape
+    mask = np.zeros((h, w), dtype=bool)
+    vp = camera.view_projection
+    for a, b in seams:
+        t = np.linspace(0.0, 1.0, 64)[:, None]
+        pts = (1 - t) * mesh.positions[a] + t * mesh.positions[b]
+        clip = np.c_[pts, np.ones(len(pts))] @ vp.T
+        ndc = clip[:, :3] / clip[:, 3:4]
+        px = ((ndc[:, 0] + 1) * 0.5 * w).astype(int)
+        py = ((1 - ndc[:, 1]) * 0.5 * h).astype(int)
+        ok = (px >= 0) & (px < w) & (py >= 0) & (py < h)
+        dist = np.linalg.norm(pts - camera.eye, axis=1)
+        for x, y, d in zip(px[ok], py[ok], dist[ok], strict=True):
+            if abs(eye_distance[y, x] - d) < 0.02 * d:
+                mask[y, x] = True
+    return binary_dilation(mask, iterations=1)
+
+
+def chart_edges(ctx, settings: SweepSettings) -> dict:
+    """sRGB RMSE against the reference over the pixels of the rounded box's visible UV chart edges (inside
+    the mesh, off its outline), for point sampling, --aa with and without MSAA, and 4 spp."""
+    from path_detail.render.camera import orbit_camera
+    from path_detail.render.detail import find_sidecar, load_detail
+    from path_detail.render.mesh import load_mesh
+
+    size = (settings.size, settings.size)
+    mesh = load_mesh(SAMPLES / CHART_SCENE[0])
+    detail = load_detail(find_sidecar(mesh.source))
+    paths = _PathRenderers(ctx, mesh, detail, size)
+    cam = orbit_camera(mesh.centre, mesh.radius, CHART_VIEW, DEFAULT_FOV, size)
+    ref = paths.get(False, None).render(cam, DEFAULT_LIGHT, samples=settings.reference_samples)
+    point = paths.get(False, None).render(cam, DEFAULT_LIGHT)
+    mask = seam_pixels(mesh, cam, point.hit[..., 1]) & interior_mask(ref.color[..., 3])
+    inside = interior_mask(ref.color[..., 3]) & ~mask
+    out = {"model": CHART_SCENE[0], "view": list(CHART_VIEW), "pixels": int(mask.sum()), "rmse": {},
+           "rmse_elsewhere": {}}
+    for label in ("point", "--aa, MSAA off", "--aa", "4 spp"):
+        _, (aa, msaa, spp) = METHODS[label]
+        img = paths.get(aa, msaa).render(cam, DEFAULT_LIGHT, samples=spp).color
+        out["rmse"][label] = srgb_rmse(ref.color, img, mask)
+        out["rmse_elsewhere"][label] = srgb_rmse(ref.color, img, inside)
+    paths.release()
+    return out
 
 
 def _pick(rows: list[dict], scene: str, sweep: str, method: str) -> dict[float, dict]:
@@ -301,6 +373,14 @@ def markdown(res: dict) -> str:
         lines.append(f"| {name} | {info['grid'][1]}×{info['grid'][0]} | {tb['grid+data']} | {tb['point']} | "
                      f"{tb['--aa']} | +{100 * info['texture_growth']:.1f}% | "
                      f"{tb[f'relief {RELIEF_RESOLUTION}²']} | {parts} |")
+    ce = res.get("chart_edges")
+    if ce:
+        lines += ["", f"## UV chart edges ({ce['model']}, view {','.join(f'{v:g}' for v in ce['view'])})", "",
+                  f"sRGB RMSE over the {ce['pixels']} interior pixels that a visible chart edge crosses (grown by "
+                  "a pixel), and over the rest of the interior.", "",
+                  "| method | chart-edge pixels | rest of the interior |", "|---|---:|---:|"]
+        for m, v in ce["rmse"].items():
+            lines.append(f"| {m} | {v:.4f} | {ce['rmse_elsewhere'][m]:.4f} |")
     lines += ["", "## Targets", "", "| scene | target | met | measured |", "|---|---|---|---|"]
     for t in res["targets"]:
         lines.append(f"| {t['scene']} | {t['target']} | {'**met**' if t['met'] else 'missed'} | {t['detail']} |")

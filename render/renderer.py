@@ -4,11 +4,11 @@
 one frame for a camera and light and returns :class:`Frame` (colour and AOV buffers, top row first).
 
 With multisampled coverage (``RenderOptions.msaa``, on by default with ``--aa``) the surface program
-still shades once per pixel, at its centre; a second pass draws the mesh's depth alone into a
-multisampled depth buffer, and ``shaders/resolve.glsl`` gives each covered sample the colour of the pixel
-centre on its surface (its own, or a neighbour's across an outline), so the mesh's outline is
-box-filtered over the samples while pixels inside the mesh keep their colour; the AOVs are one centre's,
-never averaged.
+still shades once per pixel, at its centre; a cheap pass draws the mesh's UV and depth alone into a
+multisampled target (and at the pixel centres), and ``shaders/resolve.glsl`` gives each covered sample the
+colour of the pixel centre on its surface and UV chart (its own, or a neighbour's across an outline or a
+chart edge), so outlines and chart edges are box-filtered over the samples while pixels inside a chart
+keep their colour; the AOVs are one centre's, never averaged.
 """
 
 from __future__ import annotations
@@ -185,8 +185,9 @@ class Renderer:
     def _make_framebuffers(self, size: tuple[int, int]) -> None:
         """``fbo``: the per-pixel float attachments read back. Without MSAA the surface program draws into
         it (with a depth buffer). With MSAA it draws into ``shaded_fbo`` (per pixel, with a depth texture),
-        ``shaders/coverage.glsl`` draws the mesh's depth alone into ``coverage_fbo`` (multisampled), and
-        ``shaders/resolve.glsl`` combines the two into ``fbo``."""
+        ``shaders/coverage.glsl`` draws the mesh's UV and depth into ``coverage_fbo`` (multisampled) and its
+        UV at the pixel centres into ``centre_fbo``, and ``shaders/resolve.glsl`` combines them into
+        ``fbo``."""
         w, h = size
         count = 4 if self.options.aovs else 1
         self.msaa = self.options.coverage_samples
@@ -206,20 +207,26 @@ class Renderer:
         self._depth.compare_func = ""  # read as a value (texelFetch), not compared
         self.shaded_fbo = self.ctx.framebuffer(color_attachments=shaded, depth_attachment=self._depth)
         sample_depth = self.ctx.depth_texture((w, h), samples=self.msaa)
-        self.coverage_fbo = self.ctx.framebuffer(depth_attachment=sample_depth)
+        sample_uv = self.ctx.texture((w, h), 4, dtype="f4", samples=self.msaa)
+        self.coverage_fbo = self.ctx.framebuffer(color_attachments=[sample_uv], depth_attachment=sample_depth)
+        centre_uv = self.ctx.texture((w, h), 4, dtype="f4")
+        centre_depth = self.ctx.depth_renderbuffer((w, h))
+        self.centre_fbo = self.ctx.framebuffer(color_attachments=[centre_uv], depth_attachment=centre_depth)
         self.fbo = self.ctx.framebuffer(color_attachments=self._targets)
         self._coverage = build_program(self.ctx, "coverage.glsl", "coverage.glsl")
         self._coverage_vao, vbo, ibo = mesh_vertex_array(self.ctx, self._coverage, self.mesh)
         self._resolve = build_program(self.ctx, "resolve.glsl", "resolve.glsl",
                                       {"RESOLVE_SAMPLES": self.msaa, "RESOLVE_AOVS": int(self.options.aovs)})
         self._resolve_vao = self.ctx.vertex_array(self._resolve, [])
-        self._resolve_inputs = [*shaded, self._depth, sample_depth]
-        names = ("u_color", "u_hit", "u_normal", "u_tnormal")[:count] + ("u_depth", "u_sample_depth")
+        self._resolve_inputs = [*shaded, self._depth, sample_depth, centre_uv, sample_uv]
+        names = ("u_color", "u_hit", "u_normal", "u_tnormal")[:count] + ("u_depth", "u_sample_depth", "u_uv",
+                                                                         "u_sample_uv")
         for k, name in enumerate(names):
             self._resolve[name].value = k
         set_uniform(self._resolve, "u_background", tuple(float(x) for x in self.options.background))
-        self._extra = [*shaded, sample_depth, self.shaded_fbo, self.coverage_fbo, self._coverage_vao, vbo, ibo,
-                       self._coverage, self._resolve_vao, self._resolve]
+        self._extra = [*shaded, sample_depth, sample_uv, centre_uv, centre_depth, self.shaded_fbo,
+                       self.coverage_fbo, self.centre_fbo, self._coverage_vao, vbo, ibo, self._coverage,
+                       self._resolve_vao, self._resolve]
 
     # -- uniforms ----------------------------------------------------------------------------------
 
@@ -253,7 +260,7 @@ class Renderer:
     # -- drawing -----------------------------------------------------------------------------------
 
     def draw(self) -> None:
-        """One draw of the mesh into ``fbo``; with MSAA, then the coverage pass and the resolve."""
+        """One draw of the mesh into ``fbo``; with MSAA, then the coverage passes and the resolve."""
         self.shaded_fbo.use()
         self.ctx.enable(moderngl.DEPTH_TEST)
         self.ctx.disable(moderngl.CULL_FACE)
@@ -262,9 +269,10 @@ class Renderer:
             tex.use(location=k)
         self.vao.render(moderngl.TRIANGLES)
         if self.msaa:
-            self.coverage_fbo.use()
-            self.coverage_fbo.clear(depth=1.0)
-            self._coverage_vao.render(moderngl.TRIANGLES)
+            for target in (self.coverage_fbo, self.centre_fbo):
+                target.use()
+                target.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
+                self._coverage_vao.render(moderngl.TRIANGLES)
             self.fbo.use()
             self.ctx.disable(moderngl.DEPTH_TEST)
             for k, tex in enumerate(self._resolve_inputs):

@@ -1,11 +1,13 @@
 #version 430 core
 // The resolve of multisampled --aa (render/renderer.py, RenderOptions.msaa), one full-screen triangle.
 // Inputs: the surface program's per-pixel attachments (the detail shaded once, at the pixel centre, with
-// its depth) and the coverage pass's multisampled depth (shaders/coverage.glsl). Each covered sample
-// takes the colour of the pixel centre on its surface: the pixel's own when its centre is covered and
-// the sample's depth continues it (within the depth slope between neighbouring centres, twice over),
-// else the one of the 3x3 neighbourhood whose centre depth is closest to the sample's; a covered sample
-// with no covered centre around it, and an uncovered sample, are background.
+// its depth) and the coverage passes' UV and depth per sample and per pixel centre (shaders/coverage.glsl).
+// Each covered sample takes the colour of the pixel centre on its surface: the pixel's own when its centre
+// is covered and the sample continues it in depth and in UV (each within twice the change between
+// neighbouring centres on the continuous side), so that neither an outline nor a UV chart edge runs
+// between them; else the centre of the 3x3 neighbourhood nearest to the sample in depth and UV (in units
+// of those changes). A covered sample with no covered centre around it, and an uncovered sample, are
+// background.
 //
 //   colour   mean over the samples (so the mesh's outline is box-filtered); alpha = covered share
 //   AOVs     those of the centre that colours the most samples (the pixel's own on a tie), never
@@ -30,6 +32,8 @@ void main() {
 uniform sampler2D u_color;          // per pixel: linear RGB, alpha 1 where the centre hit the surface
 uniform sampler2D u_depth;          // per pixel: window depth of the mesh at the centre
 uniform sampler2DMS u_sample_depth; // per sample: window depth of the nearest mesh surface (1: none)
+uniform sampler2D u_uv;             // per pixel: the mesh's UV at the centre (coverage.glsl)
+uniform sampler2DMS u_sample_uv;    // per sample: the mesh's UV there
 uniform vec2 u_near_far;            // the camera's clip planes (world units)
 uniform vec3 u_background;
 layout(location = 0) out vec4 o_color;
@@ -64,15 +68,25 @@ void main() {
     ivec2 size = textureSize(u_color, 0);
     bool covered[9];
     float depth[9];
+    vec2 uv[9];
     for (int k = 0; k < 9; ++k) {
         ivec2 q = p + NEIGHBOURS[k];
         bool inside = all(greaterThanEqual(q, ivec2(0))) && all(lessThan(q, size));
         covered[k] = inside && texelFetch(u_color, q, 0).a > 0.0;
         depth[k] = covered[k] ? eye_depth(texelFetch(u_depth, q, 0).r) : 0.0;
+        uv[k] = covered[k] ? texelFetch(u_uv, q, 0).xy : vec2(0.0);
     }
     float tol = 2.0 * (slope(covered[0], depth[0], covered[1], depth[1], covered[2], depth[2])
                        + slope(covered[0], depth[0], covered[3], depth[3], covered[4], depth[4]))
                 + 2e-4 * depth[0];
+    float tol_uv = 0.0;
+    for (int axis = 0; axis < 2; ++axis) {
+        for (int c = 0; c < 2; ++c) {  // per UV component, the change to the neighbours along x, then y
+            tol_uv += slope(covered[0], uv[0][c], covered[1 + 2 * axis], uv[1 + 2 * axis][c],
+                            covered[2 + 2 * axis], uv[2 + 2 * axis][c]);
+        }
+    }
+    tol_uv = 2.0 * tol_uv + 1e-6;
     int count[9] = int[9](0, 0, 0, 0, 0, 0, 0, 0, 0);
     int background = 0;
     for (int s = 0; s < RESOLVE_SAMPLES; ++s) {
@@ -82,14 +96,21 @@ void main() {
             continue;
         }
         float ls = eye_depth(zs);
+        vec2 us = texelFetch(u_sample_uv, p, s).xy;
         int source = -1;
-        if (covered[0] && abs(ls - depth[0]) <= tol) {
+        vec2 d0 = abs(us - uv[0]);
+        if (covered[0] && abs(ls - depth[0]) <= tol && d0.x + d0.y <= tol_uv) {
             source = 0;
         } else {
+            // the pixel's centre is off the mesh: no changes to measure by, the nearest centre in depth
+            float scale_z = covered[0] ? tol : 1.0;
+            float scale_uv = covered[0] ? tol_uv : 1e30;
             float best = 1e30;
             for (int k = 0; k < 9; ++k) {
-                if (covered[k] && abs(ls - depth[k]) < best) {
-                    best = abs(ls - depth[k]);
+                vec2 du = abs(us - uv[k]);
+                float distance = abs(ls - depth[k]) / scale_z + (du.x + du.y) / scale_uv;
+                if (covered[k] && distance < best) {
+                    best = distance;
                     source = k;
                 }
             }

@@ -186,8 +186,30 @@ def _srgb_rmse(a: np.ndarray, b: np.ndarray, mask: np.ndarray) -> float:
     return float(np.sqrt(np.mean(d[mask] ** 2)))
 
 
+def _chart_edges(mesh, cam, shape) -> np.ndarray:
+    """``(H, W) bool``: pixels a UV chart edge of ``mesh`` projects to, seen or hidden (an edge whose two
+    faces give its ends different UVs: the cylinder's seam)."""
+    pos = np.unique(np.round(mesh.positions, 5), axis=0, return_inverse=True)[1].reshape(-1)
+    first, seams = {}, []
+    for f in mesh.faces:
+        for a, b in ((f[0], f[1]), (f[1], f[2]), (f[2], f[0])):
+            (pa, a), (pb, b) = sorted(((pos[a], a), (pos[b], b)))
+            o = first.setdefault((pa, pb), (a, b))
+            if not (np.allclose(mesh.uvs[o[0]], mesh.uvs[a]) and np.allclose(mesh.uvs[o[1]], mesh.uvs[b])):
+                seams.append((a, b))
+    mask = np.zeros(shape, dtype=bool)
+    t = np.linspace(0.0, 1.0, 200)[:, None]
+    for a, b in seams:
+        clip = np.c_[(1 - t) * mesh.positions[a] + t * mesh.positions[b], np.ones(len(t))] @ cam.view_projection.T
+        x = ((clip[:, 0] / clip[:, 3] + 1) * 0.5 * shape[1]).astype(int)
+        y = ((1 - clip[:, 1] / clip[:, 3]) * 0.5 * shape[0]).astype(int)
+        ok = (x >= 0) & (x < shape[1]) & (y >= 0) & (y < shape[0])
+        mask[y[ok], x[ok]] = True
+    return mask
+
+
 @pytest.mark.parametrize("model", ["plane", "cylinder"])
-def test_msaa_leaves_pixels_inside_the_mesh_as_they_were(ctx, model, tmp_path, monkeypatch):
+def test_msaa_leaves_pixels_inside_a_chart_as_they_were(ctx, model, tmp_path, monkeypatch):
     monkeypatch.setenv("PATH_DETAIL_CACHE", str(tmp_path))
     mesh = load_mesh(SAMPLES / f"{model}.obj")
     detail = load_detail(find_sidecar(mesh.source))
@@ -199,8 +221,10 @@ def test_msaa_leaves_pixels_inside_the_mesh_as_they_were(ctx, model, tmp_path, m
         frames[msaa] = r.render(cam, LIGHT)
         r.release()
     new, old = frames[None], frames[0]
-    # the detail is shaded once per pixel either way: where the 3x3 neighbourhood is covered, bit for bit
-    inside = binary_erosion(old.color[..., 3] > 0.999, structure=np.ones((3, 3)), border_value=0)
+    # the detail is shaded once per pixel either way: where the 3x3 neighbourhood is covered and crosses no
+    # chart edge, bit for bit
+    edges = binary_dilation(_chart_edges(mesh, cam, (48, 48)), structure=np.ones((3, 3)))
+    inside = binary_erosion(old.color[..., 3] > 0.999, structure=np.ones((3, 3)), border_value=0) & ~edges
     assert inside.sum() > 300
     for a, b in zip((new.color, new.hit, new.normal, new.tnormal), (old.color, old.hit, old.normal, old.tnormal),
                     strict=True):
@@ -210,6 +234,9 @@ def test_msaa_leaves_pixels_inside_the_mesh_as_they_were(ctx, model, tmp_path, m
     assert partial.sum() > 20
     assert set(np.unique(new.color[..., 3])) <= {0.0, 0.25, 0.5, 0.75, 1.0}
     assert set(np.unique(old.color[..., 3])) <= {0.0, 1.0}
+    if model == "cylinder":  # the seam is seen: its pixels blend the two sides' centres
+        seam = edges & (old.color[..., 3] > 0.999)
+        assert seam.sum() > 20 and (np.abs(new.color - old.color).max(-1)[seam] > 1e-4).any()
 
 
 @pytest.fixture(scope="module")
