@@ -15,6 +15,7 @@ reads; by default its own mid-level and scale, or a larger scale when the height
 from __future__ import annotations
 
 import contextlib
+import math
 import time
 from pathlib import Path
 
@@ -58,8 +59,6 @@ def bake(
     report: Path | None = typer.Option(None, "--report", help="Write the figures as JSON."),
 ) -> None:
     """Rasterize the exact solid into height, normal and material maps (box filtered) for other engines."""
-    import math
-
     from path_detail.encode import bake as bk
     from path_detail.encode.elements import flatten
     from path_detail.encode.encoder import load_any
@@ -117,7 +116,8 @@ def bake(
                               1 + len(baked.material_ids), meta)
     seconds = time.perf_counter() - t0
 
-    flags = vectorize_flags(mid_level, scale)
+    widest_px = 2.0 * (float(els.extent.max()) if els.n else 0.0) * max(width, height)
+    flags = vectorize_flags(mid_level, scale, widest_px)
     ids = ["(base)", *baked.material_ids]
     rep = {
         "input": str(source), "output": str(dest), "normal": str(normal) if normal else None,
@@ -129,7 +129,8 @@ def bake(
         "materials": {str(i): name for i, name in enumerate(ids)},
         "tiles": baked.tiles, "tiles_empty": baked.tiles_empty,
         "seconds": round(seconds, 3), "seconds_bake": round(t_bake, 3),
-        "vectorize": f"path-detail vectorize {dest}{flags}", "warnings": list(loaded.warnings),
+        "widest_feature_px": round(widest_px, 2), "vectorize": f"path-detail vectorize {dest}{flags}",
+        "warnings": list(loaded.warnings),
     }
     write_report(report, rep)
     extra = [p.name for p in (normal, material) if p is not None]
@@ -148,24 +149,33 @@ def default_supersample(width: int, height: int) -> int:
     return max(1, min(4, 8192 // max(width, height)))
 
 
-def vectorize_defaults() -> tuple[float, float]:
-    """``(mid_level, scale)`` that ``path-detail vectorize`` assumes when not told: its options' defaults."""
+def _vectorize_default(name: str) -> float:
+    """The default of ``path-detail vectorize``'s option ``name`` (what it assumes when not told)."""
     import inspect
 
     from .vectorize_cmd import vectorize
 
-    params = inspect.signature(vectorize).parameters
-    return float(params["mid_level"].default.default), float(params["scale"].default.default)
+    return inspect.signature(vectorize).parameters[name].default.default
 
 
-def vectorize_flags(mid_level: float, scale: float) -> str:
-    """The ``vectorize`` options that read a map stored with this mid-level and scale ('' for its defaults)."""
+def vectorize_defaults() -> tuple[float, float]:
+    """``(mid_level, scale)`` that ``path-detail vectorize`` assumes when not told."""
+    return float(_vectorize_default("mid_level")), float(_vectorize_default("scale"))
+
+
+def vectorize_flags(mid_level: float, scale: float, widest_px: float = 0.0) -> str:
+    """The ``vectorize`` options that read back a map stored with this mid-level and scale whose widest
+    feature is ``widest_px`` pixels wide ('' for its defaults): its base estimate's window must hold more
+    base than feature around a feature's centre line, more than twice the widest feature."""
     vec_mid, vec_scale = vectorize_defaults()
     flags = ""
     if mid_level != vec_mid:
         flags += f" --mid-level {mid_level:.12g}"
     if scale != vec_scale:
         flags += f" --scale {scale:.12g}"
+    window = 2 * math.ceil(widest_px) + 1
+    if window > int(_vectorize_default("base_window")):
+        flags += f" --base-window {window}"
     return flags
 
 

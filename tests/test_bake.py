@@ -264,6 +264,15 @@ def test_bake_then_vectorize_gives_the_paths_back(tmp_path, capsys, name):
     assert m["ends_matched"] == m["ends_truth"] == m["ends_found"]
 
 
+def test_the_vectorize_flags_bake_prints():
+    from path_detail.cli.bake_cmd import vectorize_flags
+
+    assert vectorize_flags(0.5, 0.05, 8.0) == ""  # vectorize's defaults read it
+    assert vectorize_flags(0.4, 0.08, 8.0) == " --mid-level 0.4 --scale 0.08"
+    # the bricks' 0.024-wide joints at 1024²: 24.6 px, more than half of vectorize's 41 px base window
+    assert vectorize_flags(0.5, 0.05, 24.576) == " --base-window 51"
+
+
 def test_default_supersample_and_empty_scenes():
     from path_detail.cli.bake_cmd import default_supersample
 
