@@ -1,5 +1,5 @@
 """``path-detail encode paths.json|drawing.svg [-o OUT.exr] [--grid N|WxH] [--margin CELLS] [--mesh model.obj]
-[--report r.json]``"""
+[--far] [--report r.json]``"""
 
 from __future__ import annotations
 
@@ -30,6 +30,8 @@ def encode(
     margin: float = typer.Option(tol.AA_MARGIN_CELLS, "--margin", help="AA margin added to footprints, in cells."),
     mesh: Path | None = typer.Option(
         None, "--mesh", help="Mesh the document's world_paths (3D points) lie on; they are carried into its UVs."),
+    far: bool = typer.Option(
+        False, "--far", help="Also write the far-view pyramid (part 'far'), which render --aa reads from afar."),
     report: Path | None = typer.Option(None, "--report", help="Write the figures as JSON."),
 ) -> None:
     """Encode texture-space paths into the grid and data textures (one OpenEXR file)."""
@@ -40,13 +42,13 @@ def encode(
     world: dict = {}
     if mesh is None or source.suffix.lower() == ".svg":
         try:
-            res = encode_file(source, grid=grid, margin_cells=margin)
+            res = encode_file(source, grid=grid, margin_cells=margin, far=far)
         except ValueError as exc:
             if "world_paths: Extra inputs" in str(exc):  # 3D paths, but no mesh to carry them onto
                 raise UsageError(f"{source}: world_paths: world-space paths need --mesh model.obj") from None
             raise
     else:
-        res = _encode_world(source, mesh, grid, margin, world)
+        res = _encode_world(source, mesh, grid, margin, world, far)
     write_encoded(dest, res.encoded)
     for w in res.warnings:
         console.print(f"[yellow]warning:[/] {w}", soft_wrap=True)
@@ -61,6 +63,8 @@ def encode(
         table.add_column(col, justify="right" if col != "texture" else "left")
     table.add_row("grid", rep["grid"], f"{rep['grid_bytes'] / 1024:.1f}")
     table.add_row("data", rep["data"], f"{rep['data_bytes'] / 1024:.1f}")
+    if rep["far_bytes"]:
+        table.add_row("far (every level)", str(res.encoded.meta.get("far_size", "")), f"{rep['far_bytes'] / 1024:.1f}")
     table.add_row("total", "", f"{rep['kb']:.1f}")
     out.print(table)
     out.print(
@@ -75,7 +79,7 @@ def encode(
     write_report(report, rep)
 
 
-def _encode_world(source: Path, mesh: Path, grid: str | None, margin: float, world: dict):
+def _encode_world(source: Path, mesh: Path, grid: str | None, margin: float, world: dict, far: bool = False):
     """Load ``source`` with its world paths carried onto ``mesh``, then encode as :func:`encode_file` does."""
     import time
 
@@ -84,7 +88,7 @@ def _encode_world(source: Path, mesh: Path, grid: str | None, margin: float, wor
 
     t0 = time.perf_counter()
     loaded = load_world_scene(source, mesh, stats=world)
-    res = encode_scene(loaded.scene, grid=grid, margin_cells=margin, source=str(source))
+    res = encode_scene(loaded.scene, grid=grid, margin_cells=margin, source=str(source), far=far)
     res.warnings = loaded.warnings + res.warnings
     res.seconds = time.perf_counter() - t0
     return res

@@ -142,10 +142,9 @@ def load_any(path: str | Path) -> LoadedScene:
 
 
 def encode_file(path: str | Path, **kw) -> EncodeResult:
-    """Load (paths.json or .svg), validate and encode (with the far-view pyramid unless ``far=False``);
+    """Load (paths.json or .svg), validate and encode (the far-view pyramid only with ``far=True``);
     warnings from loading are carried along."""
     t0 = time.perf_counter()
-    kw.setdefault("far", True)
     loaded = load_any(path)
     res = encode_scene(loaded.scene, source=str(path), **kw)
     res.warnings = loaded.warnings + res.warnings

@@ -46,6 +46,21 @@ class Detail:
     far: np.ndarray | None = None  # (h, w, 8) float32: level 0 of the far-view pyramid (encode.prefilter)
     encoded_from: str | None = None  # the paths.json / svg this was encoded from, if any
     cache: str | None = None  # the cache file used, if any
+    encode_options: dict[str, Any] = field(default_factory=dict)  # what load_detail encoded it with
+    far_tried: bool = False  # ensure_far has asked the encoder once
+
+    def ensure_far(self) -> bool:
+        """Give the detail its far-view pyramid where it can have one, on demand (``--aa`` asks): a detail
+        encoded from a paths.json / SVG is encoded again with ``far=True`` (cached beside the plain
+        encoding); an EXR without the ``far`` part, or a scene too large for the pyramid, stays without.
+        True when the detail then has it."""
+        if self.far is None and self.encoded_from is not None and not self.far_tried:
+            self.far_tried = True
+            full = load_detail(self.encoded_from, **{**self.encode_options, "far": True})
+            if full.far is not None:
+                self.far = full.far
+                self.meta.update({k: v for k, v in full.meta.items() if k.startswith("far_")})
+        return self.far is not None
 
     def flag(self, name: str) -> bool:
         return bool(int(float(self.meta.get(name, 0) or 0)))
@@ -78,10 +93,9 @@ class Detail:
         return Material(tuple(map(float, a[:3])), tuple(map(float, b[:3])), max(float(a[3]), 1.0))
 
     def upload(self, ctx: moderngl.Context, program: moderngl.Program) -> list[moderngl.Texture]:
-        """Create the two float textures (nearest, texelFetch) and bind the samplers to units 0 and 1; with
-        a far pyramid, also its two mipmapped RGBA half-float textures (every level of
-        ``encode.prefilter.levels``; trilinear) on units 2 and 3. Every variant gets the same
-        textures (the detail's memory); only ``VARIANT_FAR`` reads the last two."""
+        """Create the two float textures (nearest, texelFetch) and bind the samplers to units 0 and 1; for a
+        program that reads the far pyramid (``VARIANT_FAR``), also its two mipmapped RGBA half-float
+        textures (every level of ``encode.prefilter.levels``; trilinear) on units 2 and 3."""
         m, n = self.grid.shape[:2]
         h, w = self.data.shape[:2]
         grid = ctx.texture((n, m), 4, np.ascontiguousarray(self.grid, dtype=np.float32).tobytes(), dtype="f4")
@@ -93,7 +107,7 @@ class Detail:
             program["u_grid"].value = 0
         if "u_data" in program:
             program["u_data"].value = 1
-        if self.far is None:
+        if self.far is None or "u_far0" not in program:
             return [grid, data]
         return [grid, data, *self._upload_far(ctx, program)]
 
@@ -135,10 +149,11 @@ class Detail:
 
 def variant_defines(
     detail: Detail | None, *, shadows: bool = True, curved: bool = False, aa: bool = False,
-    generic: bool = False, aa_samples: int = 4, aovs: bool = True, profile_stage: int = 0,
+    generic: bool = False, aa_samples: int = 4, aovs: bool = True, profile_stage: int = 0, far: bool = True,
 ) -> dict[str, int]:
     """The ``#define``s of the shader variant: only what the scene and the options call for, or with
-    ``generic`` every data flag on (sizes at least the generic defaults)."""
+    ``generic`` every data flag on (sizes at least the generic defaults). ``far``: with ``aa``, read the
+    far-view pyramid where the detail has one (:meth:`Detail.ensure_far` builds it)."""
     defines: dict[str, int] = {"HAS_DETAIL": int(detail is not None)}
     if detail is not None:
         max_hits = max(2, int(detail.number("max_hits", detail.scene_texel[2])))
@@ -164,9 +179,9 @@ def variant_defines(
         defines["CONFIG_MAX_STEPS"] = 2 * (n + m) + 8
     defines.update(VARIANT_AA=int(aa), VARIANT_SHADOWS=int(shadows), VARIANT_CURVED=int(curved),
                    VARIANT_AOV=int(aovs))
-    if aa and detail is not None and detail.far is not None:
+    if aa and far and detail is not None and detail.far is not None:
         # far views: with --aa wherever the detail carries its pyramid (a zoom can reach any footprint;
-        # pixels whose footprint stays within a cell never read it)
+        # pixels whose footprint stays below the blend's start never read it)
         defines["VARIANT_FAR"] = 1
     if profile_stage:
         defines["CONFIG_PROFILE_STAGE"] = int(profile_stage)
@@ -258,7 +273,8 @@ def as_detail(result: Any, source: str = "") -> Detail:
 
 def load_detail(path: str | Path, **encode_options: Any) -> Detail:
     """Detail from ``path``: an encoded ``.exr`` as it is; a ``.paths.json`` / ``.svg`` encoded on the fly
-    (cached under :func:`cache_dir`)."""
+    (cached under :func:`cache_dir`; the far-view pyramid only with ``far=True``, else on demand:
+    :meth:`Detail.ensure_far`)."""
     path = Path(path)
     if not path.is_file():
         raise InputError(f"{path}: no such detail file")
@@ -267,12 +283,14 @@ def load_detail(path: str | Path, **encode_options: Any) -> Detail:
         return read_encoded_file(path)
     if suffix not in SOURCE_SUFFIXES:
         raise InputError(f"{path}: unknown detail format (use an encoded .exr, a .paths.json or an .svg)")
-    key = hashlib.sha256(path.read_bytes() + repr(sorted(encode_options.items())).encode()).hexdigest()[:16]
+    options = {k: v for k, v in encode_options.items() if not (k == "far" and not v)}  # far=False: the plain key
+    key = hashlib.sha256(path.read_bytes() + repr(sorted(options.items())).encode()).hexdigest()[:16]
     cached = cache_dir() / f"{path.name}.{key}.{_encoder_fingerprint()}.exr"
     if not cached.is_file():
         _encode_to(path, cached, **encode_options)
     detail = read_encoded_file(cached)
     detail.encoded_from, detail.cache = str(path), str(cached)
+    detail.encode_options = {k: v for k, v in options.items() if k != "far"}
     return detail
 
 

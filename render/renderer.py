@@ -169,6 +169,8 @@ class Renderer:
         curved = self.options.curved
         if curved is None:
             curved = bool(np.abs(mesh.curvature).max() > 1e-6) if len(mesh.curvature) else False
+        if self.options.aa and detail is not None:
+            detail.ensure_far()  # far views read the pyramid: built here, on demand, where it can be
         self.defines = variant_defines(detail, shadows=self.options.shadows, curved=curved,
                                        aa=self.options.aa, generic=self.options.generic,
                                        aa_samples=self.options.aa_samples, aovs=self.options.aovs,

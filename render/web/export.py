@@ -133,7 +133,8 @@ def variants(detail: Detail | None, *, aa_samples: int = DEFAULT_AA_SAMPLES) -> 
     out = []
     for aa, shadows, curved, aov in product((0, 1), repeat=4):
         defines = variant_defines(detail, shadows=bool(shadows), curved=bool(curved), aa=bool(aa),
-                                  aa_samples=aa_samples, aovs=bool(aov))
+                                  aa_samples=aa_samples, aovs=bool(aov),
+                                  far=False)  # the page does not upload the far-view pyramid
         uniforms: dict[str, Any] = {}
         if detail is not None:
             uniforms["u_point_limit"] = int(defines.get("CONFIG_MAX_HITS", 16)) - 1

@@ -6,6 +6,7 @@ spp by sRGB RMSE over the pixels it crosses."""
 
 from __future__ import annotations
 
+import moderngl
 import numpy as np
 import pytest
 from scipy.ndimage import binary_dilation, binary_erosion
@@ -139,14 +140,32 @@ def test_aa_samples_set_the_in_shader_supersamples(ctx):
     assert err[16] < err[1]
 
 
-def test_aa_is_compiled_in_only_with_aa_and_adds_no_texture_memory(ctx, bricks):
+def test_aa_is_compiled_in_only_with_aa_and_adds_at_most_a_third_in_texture_memory(ctx, bricks):
+    # --aa reads the grid and data textures point sampling reads, plus the far-view pyramid (VARIANT_FAR,
+    # docs/geometry.md "Far views"), which point sampling neither compiles in nor uploads
     mesh, detail = bricks
     plain = Renderer(mesh, (8, 8), detail, RenderOptions(), ctx=ctx)
     aa = Renderer(mesh, (8, 8), detail, RenderOptions(aa=True), ctx=ctx)
     assert "u_aa_offsets" not in plain.program and "u_aa_offsets" in aa.program
-    assert "CONFIG_AA_SAMPLES" not in plain.defines
-    assert [(t.size, t.components, t.dtype) for t in plain._textures] == \
-        [(t.size, t.components, t.dtype) for t in aa._textures]
+    assert "CONFIG_AA_SAMPLES" not in plain.defines and "VARIANT_FAR" not in plain.defines
+    assert "u_far0" not in plain.program and aa.defines["VARIANT_FAR"] == 1
+
+    def described(textures):
+        return [(t.size, t.components, t.dtype) for t in textures]
+
+    assert described(plain._textures) == described(aa._textures[:2])
+    assert [t.dtype for t in aa._textures[2:]] == ["f2", "f2"]
+
+    def nbytes(t):  # every mipmap level of an RGBA texture
+        w, h = t.size
+        total, per = 0, t.components * int(t.dtype[1:])
+        while True:
+            total += w * h * per
+            if (w, h) == (1, 1) or not t.filter[0] == moderngl.LINEAR_MIPMAP_LINEAR:
+                return total
+            w, h = max(1, w // 2), max(1, h // 2)
+
+    assert sum(map(nbytes, aa._textures[2:])) <= sum(map(nbytes, plain._textures)) / 3
     plain.release()
     aa.release()
 
