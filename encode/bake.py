@@ -384,6 +384,9 @@ def _write(path: str | Path, pix: np.ndarray, attrs: dict[str, str], suffix: str
         raise OSError(f"{path}: OpenImageIO cannot write {sfx} ({oiio.geterror()})")
     spec = oiio.ImageSpec(w, h, c, fmt)
     spec.channelnames = names
+    # data, not colour: "Raw" keeps OpenImageIO from tagging a PNG as sRGB (no sRGB/gAMA/cHRM chunks), so an
+    # engine reads the values as they are
+    spec.attribute("oiio:ColorSpace", "Raw")
     for key, value in attrs.items():
         spec.attribute(key, value)
     if not out.open(str(path), spec):

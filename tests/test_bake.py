@@ -218,6 +218,8 @@ def test_cli_writes_png_and_exr_that_read_back(tmp_path, capsys):
         assert mspec.format == oiio.UINT8 and np.array_equal(mpx[..., 0], ref.material)
         assert report["materials"] == {"0": "(base)", "1": "red", "2": "blue"}
         assert sorted(p.name for p in tmp_path.iterdir() if p.name.startswith(".")) == []  # no temporaries
+        for png in (f for f in (out, nrm, mat) if f.suffix == ".png"):  # data maps: no colour-space chunks
+            assert not any(tag in png.read_bytes() for tag in (b"sRGB", b"gAMA", b"iCCP")), png.name
 
 
 def test_a_scale_that_fits_the_png_and_the_flags_that_read_it(tmp_path, capsys):
