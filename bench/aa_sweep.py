@@ -365,6 +365,17 @@ def markdown(res: dict) -> str:
                         v = by[x][key] if x in by else None
                         cells.append("—" if v is None else (f"{v:.2f}" if key == "ms_ratio" else f"{v:.4f}"))
                     lines.append(f"| {m} | " + " | ".join(cells) + " |")
+    lines += ["", "## What the multisampled coverage costs", "",
+              "ms/frame of `--aa` over `--aa, MSAA off` (the same detail shading plus the coverage passes and the "
+              "resolve), every view of both sweeps, same run:", ""]
+    for name in res["scenes"]:
+        by = {}
+        for r in rows:
+            if r["scene"] == name and r["ms"] and r["method"] in ("--aa", "--aa, MSAA off"):
+                by.setdefault((r["sweep"], r["x"]), {})[r["method"]] = r["ms"]
+        ratios = [v["--aa"] / v["--aa, MSAA off"] for v in by.values() if len(v) == 2]
+        if ratios:
+            lines.append(f"- {name}: median {statistics.median(ratios):.2f}×, {min(ratios):.2f}–{max(ratios):.2f}×")
     lines += ["", "## Texture bytes", "", "| scene | grid | grid+data | point | --aa | growth | relief 1024² | "
               "EXR parts |", "|---|---|---:|---:|---:|---:|---:|---|"]
     for name, info in res["scenes"].items():

@@ -109,7 +109,7 @@ def test_aa_on_an_empty_scene_is_the_base_surface(ctx):
     detail = _encoded(scene_doc([]))
     cam = orbit_camera(mesh.centre, mesh.radius, (15.0, 60.0, 1.6), 35.0, (32, 32))
     a = Renderer(mesh, (32, 32), detail, RenderOptions(aa=True), ctx=ctx).render(cam, LIGHT)
-    b = Renderer(mesh, (32, 32), detail, RenderOptions(), ctx=ctx).render(cam, LIGHT)
+    b = Renderer(mesh, (32, 32), detail, RenderOptions(msaa=4), ctx=ctx).render(cam, LIGHT)  # the same outline
     np.testing.assert_allclose(a.color, b.color, atol=1e-4)
 
 
