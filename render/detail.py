@@ -59,6 +59,7 @@ class Detail:
             full = load_detail(self.encoded_from, **{**self.encode_options, "far": True})
             if full.far is not None:
                 self.far = full.far
+                self.cache = full.cache
                 self.meta.update({k: v for k, v in full.meta.items() if k.startswith("far_")})
         return self.far is not None
 

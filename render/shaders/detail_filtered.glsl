@@ -13,11 +13,17 @@ uniform sampler2D u_far0;        // (share.1, share.2, shadow45, n.h)
 uniform sampler2D u_far1;        // (n.u, n.v, m2.u, m2.v)
 uniform ivec2 u_far_materials;   // material texels of the two palette materials
 
+// Level 0's texels are 2x2 cells: below ~2.5 cells the pyramid's own filter (the texel's box and the
+// bilinear tent, ~3 cells wide) is wider than the footprint and erases detail the reference still shows,
+// so the exact region sampling stays; from 5 cells on the pyramid alone is closer (bricks, 128², sRGB
+// RMSE against 64 spp; docs/geometry.md "Far views" gives the figures).
 const float FAR_BLEND_START = 2.5;  // footprint (its longer side, in cells) where the pyramid starts
-const float FAR_BLEND_END = 5.0;    // ... and where it is all there is (measured: below ~3 cells the
-                                    // exact region sampling is closer to the reference)
-const float FAR_VIEW_WEIGHT = 0.5;
-const float FAR_GRADIENT_SCALE = 0.5;  // the filter's width over the footprint's
+const float FAR_BLEND_END = 5.0;    // ... and where it is all there is
+// The share of the first-order view weighting 1 + (n_uv / n_h) . q applied: 1 would be the full
+// projected-area weighting, which ignores what walls hide of one another. Fitted on the bricks at
+// 35° elevation (interior mean colour within 0.002 of 64 spp's at D 16; 0.5 left it 0.004 dark).
+const float FAR_VIEW_WEIGHT = 0.7;
+const float FAR_GRADIENT_SCALE = 0.5;  // each tap's filter width over its share of the footprint
 const int FAR_MAX_TAPS = 8;             // most taps along the footprint's longer side
 
 // The pyramid's weight for a footprint duv = (dFdx(uv), dFdy(uv)).

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from path_detail.encode import prefilter
-from path_detail.encode.encoder import encode_scene
+from path_detail.encode.encoder import encode_file, encode_scene
 from path_detail.encode.exr import read_encoded, write_encoded
 from path_detail.encode.paths import parse_scene
 
@@ -114,3 +114,15 @@ def test_reduction_is_the_area_weighted_mean():
     # the whole tile's mean is kept at every level
     for level in prefilter.levels(lv):
         np.testing.assert_allclose(level.mean(axis=(0, 1)), lv.mean(axis=(0, 1)), rtol=1e-5)
+
+
+def test_the_pyramid_is_built_only_on_request():
+    # encodes that no far view reads (the suite's, point sampling's) do not pay for it
+    plain = encode_file(SAMPLES / "crossing.paths.json")
+    assert plain.encoded.far is None and plain.report()["far_bytes"] == 0
+    far = encode_file(SAMPLES / "crossing.paths.json", far=True)
+    assert far.encoded.far is not None and far.encoded.far.shape[:2] == prefilter.base_size(
+        *plain.encoded.grid.shape[1::-1])[::-1]
+    np.testing.assert_array_equal(far.encoded.grid, plain.encoded.grid)
+    # every level on the GPU, within a third of the grid and data textures
+    assert 0 < far.report()["far_bytes"] <= (plain.encoded.grid.nbytes + plain.encoded.data.nbytes) / 3

@@ -1,0 +1,123 @@
+"""Far views (VARIANT_FAR, docs/geometry.md "Far views"): a far plane of fine grooves converges to the
+64-spp mean colour, a zoom-out turntable flickers within 1.4x the 64-spp one, pixels whose footprint
+stays below the blend's start are the exact --aa's, and only --aa builds and uploads the pyramid."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+from scipy.ndimage import binary_erosion
+
+from path_detail.encode.encoder import encode_scene
+from path_detail.encode.paths import parse_scene
+from path_detail.render.camera import orbit_camera
+from path_detail.render.detail import as_detail, load_detail
+from path_detail.render.mesh import load_mesh
+from path_detail.render.renderer import Renderer, RenderOptions
+
+from helpers import SAMPLES, line_path, scene_doc
+
+LIGHT = (60.0, 50.0)
+#: the far plane's interior mean colour against the 64-spp reference's (linear RGB, each channel);
+#: measured 0.0038 dark (the pyramid's shading model: docs/geometry.md "Far views")
+MEAN_TOL = 0.006
+#: frame-to-frame difference energy of --aa over the reference's: measured 1.25 (the exact --aa alone
+#: 1.17, point sampling 61); the excess is in the blend, footprints of 2.5-5 cells
+FLICKER_RATIO = 1.4
+
+
+@pytest.fixture(scope="module")
+def grooves():
+    # 40 fine V grooves along u, 0.008 wide on a 0.025 pitch: from afar several per pixel
+    prof = {"v": {"points": [[-0.004, 0.0], [0.0, -0.004], [0.004, 0.0]]}}
+    paths = [line_path((-0.5, 0.0125 + 0.025 * k), (1.5, 0.0125 + 0.025 * k), caps="none") for k in range(40)]
+    res = encode_scene(parse_scene(scene_doc(paths, profiles=prof)).scene, far=True)
+    return load_mesh(SAMPLES / "plane.obj"), as_detail(res.encoded)
+
+
+def _interior(ref):
+    return binary_erosion(ref.color[..., 3] > 0.999, iterations=2)
+
+
+def test_a_far_plane_of_fine_grooves_converges_to_the_reference_mean(ctx, grooves):
+    mesh, detail = grooves
+    size = 48
+    cam = orbit_camera(mesh.centre, mesh.radius, (30.0, 60.0, 4.0), 35.0, (size, size))
+    far = Renderer(mesh, (size, size), detail, RenderOptions(aa=True), ctx=ctx)
+    exact = Renderer(mesh, (size, size), dataclasses.replace(detail, far=None), RenderOptions(aa=True), ctx=ctx)
+    assert far.defines["VARIANT_FAR"] == 1 and "VARIANT_FAR" not in exact.defines
+    point = Renderer(mesh, (size, size), detail, RenderOptions(), ctx=ctx)
+    ref = point.render(cam, LIGHT, samples=64)
+    img, img_exact, img_point = far.render(cam, LIGHT), exact.render(cam, LIGHT), point.render(cam, LIGHT)
+    inside = _interior(ref)
+    assert inside.sum() > 300
+    # the view is far: the pyramid decides (the exact walk alone is visibly off)
+    assert np.abs(img.color - img_exact.color)[inside, :3].max() > 0.02
+    mean_ref = ref.color[inside, :3].mean(0)
+    np.testing.assert_allclose(img.color[inside, :3].mean(0), mean_ref, atol=MEAN_TOL)
+
+    def rmse(a):
+        return float(np.sqrt(((a.color - ref.color)[inside, :3] ** 2).mean()))
+
+    assert rmse(img) < 0.5 * rmse(img_point), (rmse(img), rmse(img_point))
+    assert rmse(img) < rmse(img_exact), (rmse(img), rmse(img_exact))
+    for r in (far, exact, point):
+        r.release()
+
+
+def test_a_zoom_out_turntable_flickers_no_more_than_the_reference(ctx, grooves):
+    mesh, detail = grooves
+    size = 48
+    far = Renderer(mesh, (size, size), detail, RenderOptions(aa=True), ctx=ctx)
+    point = Renderer(mesh, (size, size), detail, RenderOptions(), ctx=ctx)
+    frames = {"far": [], "ref": [], "point": []}
+    for k in range(6):  # from footprints within the exact region sampling's reach to all-pyramid ones
+        cam = orbit_camera(mesh.centre, mesh.radius, (30.0 + 2.0 * k, 60.0, 1.5 * 1.3**k), 35.0, (size, size))
+        frames["far"].append(far.render(cam, LIGHT))
+        frames["ref"].append(point.render(cam, LIGHT, samples=64))
+        frames["point"].append(point.render(cam, LIGHT))
+
+    def energy(name):  # mean squared frame-to-frame difference over the pixels covered in both frames
+        fs, rs = frames[name], frames["ref"]
+        out = []
+        for a, b, ra, rb in zip(fs, fs[1:], rs, rs[1:], strict=False):
+            both = _interior(ra) & _interior(rb)
+            assert both.sum() > 50
+            out.append(((a.color - b.color)[both, :3] ** 2).mean())
+        return float(np.mean(out))
+
+    e_far, e_ref, e_point = energy("far"), energy("ref"), energy("point")
+    assert e_far <= FLICKER_RATIO * e_ref, (e_far, e_ref)
+    assert e_point > 1.5 * e_ref  # point sampling flickers: the measure can tell
+    far.release()
+    point.release()
+
+
+def test_pixels_below_the_blend_start_are_the_exact_aa(ctx):
+    mesh = load_mesh(SAMPLES / "plane.obj")
+    detail = load_detail(SAMPLES / "bricks.paths.json")
+    assert detail.ensure_far()
+    cam = orbit_camera(mesh.centre, mesh.radius, (30.0, 35.0, 1.0), 35.0, (48, 48))  # footprints < 1 cell
+    a = Renderer(mesh, (48, 48), detail, RenderOptions(aa=True), ctx=ctx)
+    b = Renderer(mesh, (48, 48), dataclasses.replace(detail, far=None), RenderOptions(aa=True), ctx=ctx)
+    assert a.defines["VARIANT_FAR"] == 1 and "VARIANT_FAR" not in b.defines
+    np.testing.assert_array_equal(a.render(cam, LIGHT).color, b.render(cam, LIGHT).color)
+    a.release()
+    b.release()
+
+
+def test_only_aa_builds_and_uploads_the_pyramid(ctx, tmp_path, monkeypatch):
+    monkeypatch.setenv("PATH_DETAIL_CACHE", str(tmp_path))
+    mesh = load_mesh(SAMPLES / "plane.obj")
+    detail = load_detail(SAMPLES / "crossing.paths.json")
+    assert detail.far is None and len(list(tmp_path.glob("*.exr"))) == 1  # the plain encoding alone
+    plain = Renderer(mesh, (8, 8), detail, RenderOptions(), ctx=ctx)
+    assert detail.far is None and len(plain._textures) == 2 and "u_far0" not in plain.program
+    aa = Renderer(mesh, (8, 8), detail, RenderOptions(aa=True), ctx=ctx)
+    assert detail.far is not None and len(aa._textures) == 4 and len(list(tmp_path.glob("*.exr"))) == 2
+    again = load_detail(SAMPLES / "crossing.paths.json", far=True)  # the cached far encoding, read back
+    np.testing.assert_array_equal(again.far, detail.far)
+    plain.release()
+    aa.release()
