@@ -29,7 +29,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import OpenImageIO as oiio
 
 from .elements import Elements, flatten
 from .errors import InputError
@@ -379,22 +378,9 @@ def _write(path: str | Path, pix: np.ndarray, attrs: dict[str, str], suffix: str
         fmt, data = "float", pix.astype(np.float32, copy=False)
     else:
         fmt, data = "uint16", np.round(np.clip(pix, 0.0, 1.0) * 65535.0).astype(np.uint16)
-    out = oiio.ImageOutput.create(sfx.lstrip("."))
-    if out is None:
-        raise OSError(f"{path}: OpenImageIO cannot write {sfx} ({oiio.geterror()})")
-    spec = oiio.ImageSpec(w, h, c, fmt)
-    spec.channelnames = names
     # data, not colour: "Raw" keeps OpenImageIO from tagging a PNG as sRGB (no sRGB/gAMA/cHRM chunks), so an
     # engine reads the values as they are
-    spec.attribute("oiio:ColorSpace", "Raw")
-    for key, value in attrs.items():
-        spec.attribute(key, value)
-    if not out.open(str(path), spec):
-        raise OSError(f"{path}: cannot write ({out.geterror()})")
-    ok = out.write_image(np.ascontiguousarray(data))
-    out.close()
-    if not ok:
-        raise OSError(f"{path}: write failed ({out.geterror()})")
+    images.write_pixels(path, data, fmt, names, {"oiio:ColorSpace": "Raw", **attrs}, sfx.lstrip("."))
     # OpenImageIO's PNG writer reports a failed write (a full disk) only in geterror(): read it back, in bands
     try:
         inp = images.open_image(path)

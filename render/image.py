@@ -9,32 +9,12 @@ from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
-import OpenImageIO as oiio
 
 from path_detail.encode.kernel.colour import linear_to_srgb
-from path_detail.encode.kernel.images import read_pixels
+from path_detail.encode.kernel.images import read_pixels, write_pixels
 
 LINEAR_SUFFIXES = (".exr", ".hdr")
 DISPLAY_SUFFIXES = (".png", ".tif", ".tiff", ".jpg", ".jpeg")
-
-
-def _write(path: Path, pixels: np.ndarray, channel_names: Sequence[str] | None, fmt: str,
-           attributes: dict[str, object] | None = None, format_name: str | None = None) -> None:
-    h, w, c = pixels.shape
-    out = oiio.ImageOutput.create(format_name or str(path))
-    if out is None:
-        raise OSError(f"{path}: OpenImageIO cannot write this format ({oiio.geterror()})")
-    spec = oiio.ImageSpec(w, h, c, fmt)
-    if channel_names is not None:
-        spec.channelnames = tuple(channel_names)
-    for key, value in (attributes or {}).items():
-        spec.attribute(key, value)
-    if not out.open(str(path), spec):
-        raise OSError(f"{path}: cannot write ({out.geterror()})")
-    ok = out.write_image(np.ascontiguousarray(pixels))
-    out.close()
-    if not ok:
-        raise OSError(f"{path}: write failed ({out.geterror()})")
 
 
 def _check_complete(path: Path) -> None:
@@ -62,13 +42,12 @@ def write_image(path: str | Path, rgb: np.ndarray, format_suffix: str | None = N
     path = Path(path)
     suffix = (format_suffix or path.suffix).lower()
     if suffix in LINEAR_SUFFIXES:
-        _write(path, rgb.astype(np.float32), None, "float", attributes, format_name=suffix.lstrip("."))
+        write_pixels(path, rgb.astype(np.float32), "float", None, attributes, suffix.lstrip("."))
     elif suffix in DISPLAY_SUFFIXES:
         pix = rgb.astype(np.float64)
         pix[..., :3] = linear_to_srgb(pix[..., :3])
         pix = np.clip(pix, 0.0, 1.0)
-        _write(path, np.round(pix * 255.0).astype(np.uint8), None, "uint8", attributes,
-               format_name=suffix.lstrip("."))
+        write_pixels(path, np.round(pix * 255.0).astype(np.uint8), "uint8", None, attributes, suffix.lstrip("."))
         _check_complete(path)
     else:
         raise OSError(f"{path}: unknown image format (use .png, .tif, .jpg or .exr)")
@@ -77,7 +56,7 @@ def write_image(path: str | Path, rgb: np.ndarray, format_suffix: str | None = N
 def write_channels(path: str | Path, pixels: np.ndarray, channel_names: Sequence[str],
                    attributes: dict[str, object] | None = None) -> None:
     """Write an AOV buffer ``(H, W, C) float32`` as EXR with the given channel names."""
-    _write(Path(path), pixels.astype(np.float32), channel_names, "float", attributes, format_name="exr")
+    write_pixels(Path(path), pixels.astype(np.float32), "float", channel_names, attributes, "exr")
 
 
 def read_image(path: str | Path) -> tuple[np.ndarray, list[str]]:

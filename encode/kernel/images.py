@@ -1,12 +1,14 @@
-"""The one image reader (OpenImageIO) of the vectorizer's height and label maps and the renderer's images.
+"""The one image reader and writer core (OpenImageIO): the vectorizer's height and label maps, the renderer's
+images and the baked maps.
 
 Pixels come back as ``(H, W, C)`` float32 with row 0 the top of the image (as files store it); integer
 formats are normalized to [0, 1] and not linearized. A missing or unreadable file raises
-``encode.errors.InputError`` naming it.
+``encode.errors.InputError`` naming it; a write that fails raises ``OSError`` naming the file.
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -39,3 +41,24 @@ def read_pixels(path: str | Path) -> tuple[np.ndarray, list[str]]:
     finally:
         inp.close()
     return np.asarray(pixels, dtype=np.float32).reshape(spec.height, spec.width, spec.nchannels), names
+
+
+def write_pixels(path: str | Path, pixels: np.ndarray, fmt: str, channel_names: Sequence[str] | None = None,
+                 attributes: Mapping[str, object] | None = None, format_name: str | None = None) -> None:
+    """Write ``pixels`` ``(H, W, C)``, already converted to ``fmt`` (``"uint8"``, ``"uint16"``, ``"half"``,
+    ``"float"``), to ``path`` in the format ``format_name`` names (else ``path``'s suffix)."""
+    h, w, c = pixels.shape
+    out = oiio.ImageOutput.create(format_name or str(path))
+    if out is None:
+        raise OSError(f"{path}: OpenImageIO cannot write this format ({oiio.geterror()})")
+    spec = oiio.ImageSpec(w, h, c, fmt)
+    if channel_names is not None:
+        spec.channelnames = tuple(channel_names)
+    for key, value in (attributes or {}).items():
+        spec.attribute(key, value)
+    if not out.open(str(path), spec):
+        raise OSError(f"{path}: cannot write ({out.geterror()})")
+    ok = out.write_image(np.ascontiguousarray(pixels))
+    out.close()
+    if not ok:
+        raise OSError(f"{path}: write failed ({out.geterror()})")
