@@ -168,3 +168,19 @@ def vectorized_detail(model: str | Path, ref: DisplacementMap) -> tuple[Path, bo
         raise InputError.at(ref.where, f"{ref.keyword} {ref.path.name}: {exc}") from None
     write_json(dest, res.doc)
     return dest, False
+
+
+def model_detail(model: Path, detail: Path | None, no_detail: bool) -> tuple[Path | None, str | None]:
+    """The detail file a model is drawn with — ``detail``, else its sidecar, else its MTL's ``disp`` map
+    vectorized (and cached) — or ``None`` with ``no_detail``; and, for a map, where it came from in words."""
+    from path_detail.render.detail import find_sidecar
+
+    source = None if no_detail else (detail or find_sidecar(model))
+    if source is not None or no_detail:
+        return source, None
+    ref = find_displacement(model)
+    if ref is None:
+        return None, None
+    source, reused = vectorized_detail(model, ref)
+    return source, (f"{ref.where}: {ref.keyword} {ref.path.name} "
+                    f"(vectorized{', cached' if reused else ''} → {source.name})")

@@ -85,11 +85,13 @@ def render(
     t_start = time.perf_counter()
     from path_detail.render import camera as cam
     from path_detail.render.context import get_context
-    from path_detail.render.detail import find_sidecar, load_detail
+    from path_detail.render.detail import load_detail
     from path_detail.render.image import DISPLAY_SUFFIXES, LINEAR_SUFFIXES
     from path_detail.render.mesh import load_mesh
     from path_detail.render.output import aov_path, write_aov, write_color
     from path_detail.render.renderer import Renderer, RenderOptions
+
+    from .material_detail import model_detail
 
     aovs = _aov_list(aov)
     output = output or Path(f"{model.stem}.png" if turntable is None else f"{model.stem}-spin.gif")
@@ -102,16 +104,7 @@ def render(
 
     with Timer() as t_load:
         mesh = load_mesh(model)
-        source = None if no_detail else (detail or find_sidecar(model))
-        from_material = None
-        if source is None and not no_detail:
-            from .material_detail import find_displacement, vectorized_detail
-
-            ref = find_displacement(model)
-            if ref is not None:
-                source, reused = vectorized_detail(model, ref)
-                from_material = (f"{ref.where}: {ref.keyword} {ref.path.name} "
-                                 f"(vectorized{', cached' if reused else ''} → {source.name})")
+        source, from_material = model_detail(model, detail, no_detail)
         scene = load_detail(source) if source is not None else None
     camera = cam.orbit_camera(mesh.centre, mesh.radius, view_t, fov, (width, height))
     if turntable is not None:

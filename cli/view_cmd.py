@@ -31,19 +31,13 @@ DEFAULT_RELIEF = 512
 
 def _load(model: Path, detail: Path | None, no_detail: bool, relief_size: int):
     """Mesh, detail, relief maps (or None) and what the detail came from."""
-    from path_detail.render.detail import find_sidecar, load_detail
+    from path_detail.render.detail import load_detail
     from path_detail.render.mesh import load_mesh
 
-    mesh = load_mesh(model)
-    source = None if no_detail else (detail or find_sidecar(model))
-    from_material = None
-    if source is None and not no_detail:
-        from .material_detail import find_displacement, vectorized_detail
+    from .material_detail import model_detail
 
-        ref = find_displacement(model)
-        if ref is not None:
-            source, _ = vectorized_detail(model, ref)
-            from_material = f"{ref.where}: {ref.keyword} {ref.path.name}"
+    mesh = load_mesh(model)
+    source, from_material = model_detail(model, detail, no_detail)
     scene = load_detail(source) if source is not None else None
     relief = None
     if scene is not None and relief_size > 0 and not str(source).lower().endswith(".exr"):
