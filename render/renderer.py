@@ -150,7 +150,24 @@ class Timing:
     ms_all: list[float] = field(default_factory=list)
 
 
-class Renderer:
+class ProgramOwner:
+    """What the path, relief and geometry renderers share: a program on a context, and its uniform setters."""
+
+    ctx: moderngl.Context
+    program: moderngl.Program
+
+    @property
+    def gl_renderer(self) -> str:
+        return gl_renderer(self.ctx)
+
+    def _set(self, name: str, value: object) -> None:
+        set_uniform(self.program, name, value)
+
+    def _write(self, name: str, array: np.ndarray) -> None:
+        write_uniform(self.program, name, array)
+
+
+class Renderer(ProgramOwner):
     """GL state for one mesh + detail. ``size`` ``(w, h)`` pixels."""
 
     def __init__(
@@ -232,9 +249,6 @@ class Renderer:
 
     # -- uniforms ----------------------------------------------------------------------------------
 
-    def _set(self, name: str, value: object) -> None:
-        set_uniform(self.program, name, value)
-
     def set_scene(self, camera: Camera, light: tuple[float, float], jitter: tuple[float, float] = (0.0, 0.0)) -> None:
         """Upload the camera and light; ``jitter`` shifts the image by a fraction of a pixel (x right, y down)."""
         vp = camera.view_projection
@@ -313,10 +327,6 @@ class Renderer:
                 self.draw()
 
         return time_frames(self.ctx, self.draw, frame, frames, warmup)
-
-    @property
-    def gl_renderer(self) -> str:
-        return gl_renderer(self.ctx)
 
     def release(self) -> None:
         # moderngl rebinds the previously bound framebuffer when it creates one: never leave a released

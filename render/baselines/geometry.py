@@ -27,18 +27,17 @@ import numpy as np
 from path_detail.encode.errors import GeometryUnavailable
 
 from ..camera import Camera, direction, look_at
-from ..context import get_context, gl_renderer, parking_framebuffer
+from ..context import get_context, parking_framebuffer
 from ..mesh import Material, MeshData
 from ..program import build_program
 from ..renderer import (
     Frame,
+    ProgramOwner,
     RenderOptions,
     Timing,
     read_frame,
-    set_uniform,
     time_frames,
     upload_view_and_light,
-    write_uniform,
 )
 from .relief import ReliefMaps
 
@@ -194,7 +193,7 @@ def _vertex_array(ctx: moderngl.Context, program: moderngl.Program, vbo, ibo):
     return ctx.vertex_array(program, [(vbo, " ".join(parts), *names)], index_buffer=ibo, index_element_size=4)
 
 
-class GeometryRenderer:
+class GeometryRenderer(ProgramOwner):
     """GL state for one displaced mesh. ``size`` ``(w, h)`` pixels; ``options``: the path renderer's
     shading terms (``shadows``, ``background``, ``light_color``, ``ambient``)."""
 
@@ -241,16 +240,6 @@ class GeometryRenderer:
     def nbytes(self) -> int:
         """The vertex and index buffers plus the R8 material texture."""
         return self.geometry.nbytes + self.maps.resolution**2
-
-    @property
-    def gl_renderer(self) -> str:
-        return gl_renderer(self.ctx)
-
-    def _set(self, name: str, value: object) -> None:
-        set_uniform(self.program, name, value)
-
-    def _write(self, name: str, array: np.ndarray) -> None:
-        write_uniform(self.program, name, array)
 
     def set_scene(self, camera: Camera, light: tuple[float, float]) -> None:
         """Upload the camera and light, and fit the shadow map to what ``camera`` sees."""

@@ -35,20 +35,19 @@ import moderngl
 import numpy as np
 
 from ..camera import Camera
-from ..context import get_context, gl_renderer, parking_framebuffer
+from ..context import get_context, parking_framebuffer
 from ..detail import cache_dir
 from ..mesh import Material, MeshData
 from ..program import build_program
 from ..renderer import (
     Frame,
+    ProgramOwner,
     RenderOptions,
     Timing,
     mesh_vertex_array,
     read_frame,
-    set_uniform,
     time_frames,
     upload_view_and_light,
-    write_uniform,
 )
 
 #: the published step counts are 16-32 linear and 6-8 binary; these are the defaults
@@ -236,7 +235,7 @@ class ReliefOptions:
         return f"relief{'' if self.supersample == 1 else f' {self.supersample ** 2}x FSAA'}"
 
 
-class ReliefRenderer:
+class ReliefRenderer(ProgramOwner):
     """GL state for one mesh + relief maps. ``size`` ``(w, h)`` pixels of the output."""
 
     def __init__(self, mesh: MeshData, size: tuple[int, int], maps: ReliefMaps,
@@ -280,16 +279,6 @@ class ReliefRenderer:
     @property
     def texture_bytes(self) -> int:
         return self.maps.nbytes
-
-    @property
-    def gl_renderer(self) -> str:
-        return gl_renderer(self.ctx)
-
-    def _set(self, name: str, value: object) -> None:
-        set_uniform(self.program, name, value)
-
-    def _write(self, name: str, array: np.ndarray) -> None:
-        write_uniform(self.program, name, array)
 
     def set_scene(self, camera: Camera, light: tuple[float, float]) -> None:
         upload_view_and_light(self.program, camera.view_projection, camera, light, self.options.light_color,
