@@ -16,7 +16,7 @@ struct DetailHit {
     vec3 texture_normal;
 };
 
-// probing of sine-perturbed hits (perturbed_entry) in point-sampling variants only: --aa approximates
+// probing of sine-perturbed hits (Probe) in point-sampling variants only: --aa approximates
 // the pixel anyway, and its variants would compile the probing into every trace they inline
 #define PROBE_PERTURBED (HAS_PERTURBATION && HAS_CURVED_PERTURBATION && !VARIANT_AA)
 
@@ -24,6 +24,12 @@ struct DetailHit {
 const int REFINE_PASSES = 4;
 // pieces per grid cell of ray length for cells with curved / perturbed elements
 const int PIECES_PER_CELL = 4;
+// the steps of cell_first_hit's loop, and a bound on its evaluations (a safety net: pieces x (first
+// evaluation + refinement passes + probing steps) stays below it)
+const int STEP_PIECE = 0;
+const int STEP_REFINE = 1;
+const int STEP_PROBE = 2;
+const int MAX_CELL_EVALS = 4 * PIECES_PER_CELL * (1 + 2 * REFINE_PASSES + 20);
 
 // whether a cell lists a quadratic or a perturbed element
 bool cell_needs_refine(vec4 cell) {
@@ -77,25 +83,41 @@ float eval_cell(vec4 cell, Ray r, float ta, float tb, vec2 xref, out vec4 info, 
         list[i] = k;
         k += record_length(k);
     }
-    for (int i = 0; i < count; ++i) {
-        Element e = load_element(list[i]);
-        if (e.cap) continue;  // claims nothing alone: intersected with its ending element below
+    // One loop over jobs: each listed element (its span, its intervals clipped to it), then, beyond an
+    // isolated end, its cap element (the element's intervals there intersected with the cap's). One copy
+    // of the frame and interval code, run once per job (a SIMD group that masks branches would run a
+    // separate cap block for every element, caps or not).
+    int i = 0;
+    int end = -1;  // -1: element i itself; 0, 1: its cap at that end
+    Span sp;
+    for (int guard = 0; i < count && guard < 3 * CONFIG_MAX_LIST; ++guard) {
+        int rec = end < 0 ? list[i] : sp.cap_rec[end];
+        Element e = load_element(rec);
+        if (end < 0 && e.cap) {  // claims nothing alone: intersected with its ending element
+            ++i;
+            continue;
+        }
 #if HAS_QUADRATIC || HAS_PERTURBATION
-        refine = refine || e.quad || e.perturbation >= 0;
+        if (end < 0) refine = refine || e.quad || e.perturbation >= 0;
 #endif
         Frame f = element_frame(e, xref);
-        Span sp = element_span(e, list[i], i, count, list, r);
-        element_intervals(0, e, list[i], f, r);
-        push_clipped(sp.range, sp.c0, sp.c1, range);
+        if (end < 0) sp = element_span(e, rec, i, count, list, r);
+        element_intervals(end < 0 ? 0 : 1, e, rec, f, r);
+        if (end < 0) {
+            push_clipped(sp.range, sp.c0, sp.c1, range);
+        } else {
 #if HAS_CSG
-        for (int end = 0; end < 2; ++end) {
-            if (sp.cap_rec[end] < 0 || sp.beyond[end].x >= sp.beyond[end].y) continue;
-            Element c = load_element(sp.cap_rec[end]);
-            Frame fc = element_frame(c, xref);
-            element_intervals(1, c, sp.cap_rec[end], fc, r);
             push_capped(sp.beyond[end], range);
-        }
 #endif
+        }
+        // the next job: this element's next end with a cap, else the next element
+        int next = -1;
+#if HAS_CSG
+        if (end < 0 && sp.cap_rec[0] >= 0 && sp.beyond[0].x < sp.beyond[0].y) next = 0;
+        else if (end < 1 && sp.cap_rec[1] >= 0 && sp.beyond[1].x < sp.beyond[1].y) next = 1;
+#endif
+        end = next;
+        if (end < 0) ++i;
     }
     return first_entry(ta, info);
 }
@@ -106,6 +128,7 @@ float eval_cell(vec4 cell, Ray r, float ta, float tb, vec2 xref, out vec4 info, 
 const int PERTURBED_SAMPLES = 2;
 const int PERTURBED_APPROACH = 4;
 const int PERTURBED_BISECT = 10;
+const int PERTURBED_STEPS = 2 + PERTURBED_SAMPLES + PERTURBED_APPROACH + PERTURBED_BISECT;
 
 // A perturbed element's profile changes along the ray, so the local model's first entry, even with
 // its frames settled at the hit, can lie past solid the ray met earlier, or on no solid at all (the
@@ -113,58 +136,94 @@ const int PERTURBED_BISECT = 10;
 // itself is exact, so: check the point just past the model's hit; then sample the piece from its start
 // pa, uniformly up to the hit (to the piece's end pb without one) and closing in on the hit; bisect to
 // the first solid point found; its facet is the one the local model with frames there enters through,
-// looking back by up to 1e-4. One loop with one evaluation of the cell per step, so the shader
-// compiles one copy of it (several made llvmpipe's compile of the generic --aa variant take minutes).
-float perturbed_entry(vec4 cell, Ray r, float pa, float pb, float t_hit, inout vec4 info) {
-    bool hit = t_hit < BIG;
-    float end = pb;
-    float lo = pa;
-    float hi = BIG;
-    float gap = 0.0;
-    int n_uniform = PERTURBED_SAMPLES;
-    int phase = hit ? 0 : 1;  // 0 the hit, 1 uniform samples, 2 closing in, 3 bisection, 4 the facet
-    int k = 1;
-    int it = 0;
-    for (int step = 0; step < 2 + PERTURBED_SAMPLES + PERTURBED_APPROACH + PERTURBED_BISECT; ++step) {
-        float t = phase == 0 ? t_hit + 4.0 * T_EPS
-                : phase == 1 ? mix(pa, end, float(k) / float(PERTURBED_SAMPLES))
-                : phase == 2 ? t_hit - gap * exp2(-float(k))
-                : phase == 3 ? 0.5 * (lo + hi) : hi;
-        vec4 info2;
-        bool unused;
-        eval_cell(cell, r, phase == 4 ? max(pa, hi - 1e-4) : t, phase == 4 ? pb : t + 1e-4, r.o + t * r.d,
-                  info2, unused);
-        if (phase == 4) {
-            info = info2;
-            return hi;
-        }
-        bool solid = in_solid(t);
-        if (phase == 0) {
-            hit = solid;
-            end = hit ? t_hit : pb;
-            n_uniform = hit ? PERTURBED_SAMPLES - 1 : PERTURBED_SAMPLES;
-            phase = n_uniform > 0 ? 1 : 2;
-            gap = t_hit - lo;
-        } else if (phase == 3) {
-            if (solid) hi = t; else lo = t;
-            if (++it == PERTURBED_BISECT) phase = 4;
-        } else if (solid) {
-            hi = t;
-            phase = 3;
-        } else {
-            lo = t;
-            ++k;
-            if (phase == 1 && k > n_uniform) {
-                if (!hit) return BIG;
-                phase = 2;
-                k = 1;
-                gap = t_hit - lo;
-            } else if (phase == 2 && k > PERTURBED_APPROACH) {
-                return t_hit;
+// looking back by up to 1e-4. A state machine stepped by cell_first_hit's loop, one evaluation of the
+// cell per step (probe_t gives the step's point, probe_step reads the evaluation), so the shader
+// compiles one copy of eval_cell for the whole cell.
+struct Probe {
+    bool hit;      // the model's hit t_hit is solid
+    float end;     // the uniform samples' end
+    float lo;      // last point known outside the solid
+    float hi;      // first point known inside
+    float gap;
+    int n_uniform;
+    int phase;     // 0 the hit, 1 uniform samples, 2 closing in, 3 bisection, 4 the facet
+    int k;
+    int it;
+    int step;
+};
+
+Probe probe_begin(float pa, float pb, float t_hit) {
+    Probe p;
+    p.hit = t_hit < BIG;
+    p.end = pb;
+    p.lo = pa;
+    p.hi = BIG;
+    p.gap = 0.0;
+    p.n_uniform = PERTURBED_SAMPLES;
+    p.phase = p.hit ? 0 : 1;
+    p.k = 1;
+    p.it = 0;
+    p.step = 0;
+    return p;
+}
+
+// the point the step evaluates at (and takes its frames at)
+float probe_t(Probe p, float pa, float t_hit) {
+    return p.phase == 0 ? t_hit + 4.0 * T_EPS
+         : p.phase == 1 ? mix(pa, p.end, float(p.k) / float(PERTURBED_SAMPLES))
+         : p.phase == 2 ? t_hit - p.gap * exp2(-float(p.k))
+         : p.phase == 3 ? 0.5 * (p.lo + p.hi) : p.hi;
+}
+
+// the step's range of evaluation: just past its point, or (the facet) looking back from the hit
+vec2 probe_range(Probe p, float pa, float pb, float t) {
+    return p.phase == 4 ? vec2(max(pa, p.hi - 1e-4), pb) : vec2(t, t + 1e-4);
+}
+
+// After the cell's evaluation at the step's point t (intervals in gA / gS, facet info2): true when the
+// probing is done, with the entry point in t_res (BIG: none) and its facet in info.
+bool probe_step(inout Probe p, float t, float pb, float t_hit, vec4 info2, inout vec4 info, out float t_res) {
+    t_res = BIG;
+    if (p.phase == 4) {
+        info = info2;
+        t_res = p.hi;
+        return true;
+    }
+    bool solid = in_solid(t);
+    bool done = false;
+    if (p.phase == 0) {
+        p.hit = solid;
+        p.end = p.hit ? t_hit : pb;
+        p.n_uniform = p.hit ? PERTURBED_SAMPLES - 1 : PERTURBED_SAMPLES;
+        p.phase = p.n_uniform > 0 ? 1 : 2;
+        p.gap = t_hit - p.lo;
+    } else if (p.phase == 3) {
+        if (solid) p.hi = t; else p.lo = t;
+        if (++p.it == PERTURBED_BISECT) p.phase = 4;
+    } else if (solid) {
+        p.hi = t;
+        p.phase = 3;
+    } else {
+        p.lo = t;
+        ++p.k;
+        if (p.phase == 1 && p.k > p.n_uniform) {
+            if (!p.hit) {
+                done = true;
+            } else {
+                p.phase = 2;
+                p.k = 1;
+                p.gap = t_hit - p.lo;
             }
+        } else if (p.phase == 2 && p.k > PERTURBED_APPROACH) {
+            t_res = t_hit;
+            done = true;
         }
     }
-    return hit ? t_hit : BIG;
+    if (!done && ++p.step == PERTURBED_STEPS) {
+        t_res = p.hit ? t_hit : BIG;
+        done = true;
+    }
+    return done;
 }
 #endif
 
@@ -267,7 +326,7 @@ void walk_next(inout Walk w, CellRay cr) {
 // The first hit of ray r in cell c over [t_in, t_out] (BIG if none) and its info. last_sub: the facet
 // of the subtraction the ray was last inside (the exit facet when a later piece or cell, with its own
 // straight approximation, finds the ray already out of it: a base "entry" below h = 0).
-// probe: whether a sine-perturbed element's hit is probed (perturbed_entry); --aa's supersamples skip it.
+// probe: whether a sine-perturbed element's hit is probed (Probe); --aa's supersamples skip it.
 float cell_first_hit(vec4 c, Ray r, float t_in, float t_out, vec3 dir, bool probe, inout vec4 last_sub,
                      out vec4 info) {
     float t_hit = BIG;
@@ -294,44 +353,89 @@ float cell_first_hit(vec4 c, Ray r, float t_in, float t_out, vec3 dir, bool prob
         int per_cell = abs(dir.z) < 0.1 ? 2 * PIECES_PER_CELL : PIECES_PER_CELL;
         pieces = clamp(int(ceil(len * float(per_cell))), 1, 2 * per_cell);
     }
+    int passes = abs(dir.z) < 0.1 ? 2 * REFINE_PASSES : REFINE_PASSES;  // grazing: the frames move more
 #endif
 #if PROBE_PERTURBED
     bool perturbed = probe && pieces > 0 && cell_has_curved_perturbation(c);
+    Probe pr;
 #endif
-    for (int pc = 0; pc < pieces && t_hit >= BIG; ++pc) {
+    // One loop, one evaluation of the cell per iteration, whichever step it is: a piece's first
+    // evaluation (frames at the ray's base crossing in the piece), a refinement pass, a probing step.
+    // The shader compiles one copy of eval_cell here, and a SIMD group that masks branches instead of
+    // taking them (llvmpipe) runs it once per step of its slowest lane, not once per step kind.
+    int pc = 0;
+    int step = STEP_PIECE;
+    int pass = 0;
+    float t_ref2 = 0.0;
+    bool refine = false;
+    bool going = pieces > 0;
+    for (int guard = 0; going && guard < MAX_CELL_EVALS; ++guard) {
         float pa = mix(ba, bb, float(pc) / float(pieces));
         float pb = pc + 1 == pieces ? bb : mix(ba, bb, float(pc + 1) / float(pieces));
-        float t0 = abs(r.hB) > 1e-20 ? -r.hA / r.hB : pa;
-        float t_ref = clamp(t0, pa, pb);
-        bool refine;
-        t_hit = eval_cell(c, r, pa, pb, r.o + t_ref * r.d, info, refine);
-        if (t_hit >= BIG) last_sub = last_subtraction(last_sub);
-#if HAS_QUADRATIC || HAS_PERTURBATION
-        // frames of curved / perturbed elements again, at the hit, until it settles (damped: the next
-        // frames are taken halfway to the new hit, so a hit that flips between two facets settles
-        // instead of oscillating)
-        float t_ref2 = t_hit;
-        int passes = abs(dir.z) < 0.1 ? 2 * REFINE_PASSES : REFINE_PASSES;  // grazing: the frames move more
-        for (int pass = 0; pass < passes && refine && t_hit < BIG; ++pass) {
-            vec4 info2;
-            bool unused;
+        vec2 er = vec2(pa, pb);
+        float tx;
+        if (step == STEP_PIECE) {
+            float t0 = abs(r.hB) > 1e-20 ? -r.hA / r.hB : pa;
+            tx = clamp(t0, pa, pb);
+        } else if (step == STEP_REFINE) {
+            // frames of curved / perturbed elements again, at the hit, until it settles (damped: the
+            // next frames are taken halfway to the new hit, so a hit that flips between two facets
+            // settles instead of oscillating)
             t_ref2 = pass == 0 ? t_hit : 0.5 * (t_ref2 + t_hit);
-            float t2 = eval_cell(c, r, pa, pb, r.o + t_ref2 * r.d, info2, unused);
+            tx = t_ref2;
+        } else {
+#if PROBE_PERTURBED
+            tx = probe_t(pr, pa, t_hit);
+            er = probe_range(pr, pa, pb, tx);
+#else
+            tx = pa;
+#endif
+        }
+        vec4 info2;
+        bool refine2;
+        float t2 = eval_cell(c, r, er.x, er.y, r.o + tx * r.d, info2, refine2);
+        bool piece_done = true;
+        if (step == STEP_PIECE) {
+            t_hit = t2;
+            info = info2;
+            refine = refine2;
+            if (t_hit >= BIG) last_sub = last_subtraction(last_sub);
+#if HAS_QUADRATIC || HAS_PERTURBATION
+            step = STEP_REFINE;
+            pass = 0;
+            piece_done = !(refine && t_hit < BIG);
+#endif
+        } else if (step == STEP_REFINE) {
+#if HAS_QUADRATIC || HAS_PERTURBATION
             if (t2 >= BIG) {
                 // with the frames at its hit the element no longer reaches this piece: the hit
                 // belongs to a later one
                 t_hit = BIG;
-                break;
+            } else {
+                bool settled = abs(t2 - t_hit) < 1e-5;
+                t_hit = t2;
+                info = info2;
+                piece_done = settled || ++pass >= passes;
             }
-            bool settled = abs(t2 - t_hit) < 1e-5;
-            t_hit = t2;
-            info = info2;
-            if (settled) break;
+#endif
+        } else {
+#if PROBE_PERTURBED
+            float t_res;
+            piece_done = probe_step(pr, tx, pb, t_hit, info2, info, t_res);
+            if (piece_done) t_hit = t_res;
+#endif
+        }
+#if PROBE_PERTURBED
+        if (piece_done && perturbed && step != STEP_PROBE) {
+            step = STEP_PROBE;
+            pr = probe_begin(pa, pb, t_hit);
+            piece_done = false;
         }
 #endif
-#if PROBE_PERTURBED
-        if (perturbed) t_hit = perturbed_entry(c, r, pa, pb, t_hit, info);
-#endif
+        if (piece_done) {
+            if (t_hit < BIG || ++pc >= pieces) going = false;
+            step = STEP_PIECE;
+        }
     }
     if (t_hit < BIG && info.w < 0.0 && r.hA + r.hB * t_hit < -1e-6 && last_sub.w >= 0.0) info = last_sub;
     return t_hit;
@@ -366,6 +470,10 @@ Trace profile_stop(Trace tr, CellRay cr, vec4 c, vec2 uv0, vec3 dir) {
 
 // Algorithm 1: walk every grid cell the projected ray crosses, none skipped; a cell is evaluated only
 // where the ray gets below its maximum height; hits outside the current cell are ignored.
+// Two nested loops ("while-while"): the inner one walks on, cheaply, to the next cell with elements that
+// the ray reaches (an empty cell's base plane is tested on the way); the outer one evaluates it. A SIMD
+// machine that masks branches instead of taking them (llvmpipe) runs a loop body for all its lanes until
+// every lane is done: in one loop, every cell walked cost a whole cell evaluation.
 Trace trace_detail(vec2 uv0, float h0, vec3 dir, float kappa_dir) {
     Trace tr;
     tr.found = false;
@@ -374,32 +482,51 @@ Trace trace_detail(vec2 uv0, float h0, vec3 dir, float kappa_dir) {
     tr.info = vec4(0.0, 0.0, 1.0, -1.0);
     Walk w = walk_begin(uv0, h0, dir, kappa_dir);
     vec4 last_sub = vec4(0.0, 0.0, 1.0, -1.0);
-    for (int it = 0; it < CONFIG_MAX_STEPS; ++it) {
-        CellRay cr = walk_cell(w);
-        if (cr.left) return tr;
-        if (walk_below(cr)) {
-            tr.found = true;
-            tr.t = cr.t_in;
-            tr.pos = vec3(uv0 + cr.t_in * dir.xy, cr.h_in);
-            return tr;
-        }
-        vec4 c = cr.inside ? grid_cell(w.cell) : vec4(0.0);
-#if CONFIG_PROFILE_STAGE > 0 && CONFIG_PROFILE_STAGE < 4
-        if (walk_reaches(cr, c)) return profile_stop(tr, cr, c, uv0, dir);
-#endif
-        if (walk_reaches(cr, c)) {
-            vec4 info;
-            float t_hit = cell_first_hit(c, cr.r, cr.t_in, cr.t_out, dir, true, last_sub, info);
-            if (t_hit < BIG) {
+    int it = 0;
+    while (it < CONFIG_MAX_STEPS) {
+        CellRay cr;
+        vec4 c;
+        for (; it < CONFIG_MAX_STEPS; ++it) {
+            cr = walk_cell(w);
+            if (cr.left) return tr;
+            if (walk_below(cr)) {
                 tr.found = true;
-                tr.t = t_hit;
-                tr.pos = vec3(uv0 + t_hit * dir.xy, cr.r.hA + cr.r.hB * t_hit);
-                tr.info = info;
+                tr.t = cr.t_in;
+                tr.pos = vec3(uv0 + cr.t_in * dir.xy, cr.h_in);
                 return tr;
             }
+            c = cr.inside ? grid_cell(w.cell) : vec4(0.0);
+            if (walk_reaches(cr, c)) {
+#if CONFIG_PROFILE_STAGE > 0 && CONFIG_PROFILE_STAGE < 4
+                return profile_stop(tr, cr, c, uv0, dir);
+#endif
+                if (c.g >= 0.5) break;
+                // empty cell: the base plane (as cell_first_hit)
+                vec2 b = height_range(cr.r, false);
+                if (b.x < cr.t_out && b.y > cr.t_in) {
+                    float t_hit = max(b.x, cr.t_in);
+                    tr.found = true;
+                    tr.t = t_hit;
+                    tr.pos = vec3(uv0 + t_hit * dir.xy, cr.r.hA + cr.r.hB * t_hit);
+                    if (cr.r.hA + cr.r.hB * t_hit < -1e-6 && last_sub.w >= 0.0) tr.info = last_sub;
+                    return tr;
+                }
+            }
+            if (!cr.inside) return tr;
+            walk_next(w, cr);
         }
-        if (!cr.inside) return tr;
-        walk_next(w, cr);
+        if (it >= CONFIG_MAX_STEPS) break;
+        vec4 info;
+        float t_hit = cell_first_hit(c, cr.r, cr.t_in, cr.t_out, dir, true, last_sub, info);
+        if (t_hit < BIG) {
+            tr.found = true;
+            tr.t = t_hit;
+            tr.pos = vec3(uv0 + t_hit * dir.xy, cr.r.hA + cr.r.hB * t_hit);
+            tr.info = info;
+            return tr;
+        }
+        walk_next(w, cr);  // (a cell with elements is inside the grid)
+        ++it;
     }
     // the step bound ran out (never on a grid the bound was sized for): take the base plane
     float tb = abs(dir.z) > 1e-20 ? max(-h0 / dir.z, w.t_in) : w.t_in;
