@@ -128,12 +128,11 @@ class Sampled(_Model):
 Perturbation = Annotated[Taper | Sine | Sampled, Field(discriminator="kind")]
 
 
-class PathModel(_Model):
-    """One path: a start point and line/quadratic segments, swept by a profile."""
+class PathStyle(_Model):
+    """What every path has beside its geometry: its profile and how it is swept (paths.json's paths and
+    world paths on a mesh, ``encode/worldpaths.py``, share it)."""
 
     id: str | None = None
-    start: Point2
-    segments: list[Segment] = Field(min_length=1)
     closed: bool = False
     profile: str
     material: str | None = None
@@ -141,6 +140,13 @@ class PathModel(_Model):
     depth: Positive = 1.0
     caps: Literal["both", "start", "end", "none"] = "both"
     perturbation: Perturbation | None = None
+
+
+class PathModel(PathStyle):
+    """One path: a start point and line/quadratic segments, swept by a profile."""
+
+    start: Point2
+    segments: list[Segment] = Field(min_length=1)
 
 
 class Scene(_Model):

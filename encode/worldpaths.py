@@ -15,11 +15,11 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any
 
 import numpy as np
 import trimesh
-from pydantic import BaseModel, ConfigDict, Field, TypeAdapter, ValidationError
+from pydantic import Field, TypeAdapter, ValidationError
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
@@ -34,8 +34,7 @@ from .paths import (
     Finite,
     InputError,
     LoadedScene,
-    Perturbation,
-    Positive,
+    PathStyle,
     format_loc,
     parse_scene,
     read_json,
@@ -47,25 +46,13 @@ WORLD_KEY = "world_paths"
 # --- the document's world part ---------------------------------------------------------------------
 
 
-class _Model(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
-
-
 Point3 = tuple[Finite, Finite, Finite]
 
 
-class WorldPath(_Model):
+class WorldPath(PathStyle):
     """One path given in 3D on the mesh: a polyline of surface points; width and depth in world units."""
 
-    id: str | None = None
     points3d: list[Point3] = Field(min_length=2)
-    closed: bool = False
-    profile: str
-    material: str | None = None
-    width: Positive = 1.0
-    depth: Positive = 1.0
-    caps: Literal["both", "start", "end", "none"] = "both"
-    perturbation: Perturbation | None = None
 
 
 _WORLD_LIST = TypeAdapter(list[WorldPath])
