@@ -89,11 +89,21 @@ def interior_mask(coverage: np.ndarray, erosion: int = INTERIOR_EROSION) -> np.n
 
 
 def gl_texture_bytes(textures) -> int:
-    """Bytes of moderngl textures (width × height × depth × components × bytes per component)."""
+    """Bytes of moderngl textures: width × height × depth × components × bytes per component, over the whole
+    mip chain where the texture is sampled with mip-maps (a mip-mapping minification filter)."""
+    import moderngl
+
+    mipmapped = {moderngl.NEAREST_MIPMAP_NEAREST, moderngl.LINEAR_MIPMAP_NEAREST, moderngl.NEAREST_MIPMAP_LINEAR,
+                 moderngl.LINEAR_MIPMAP_LINEAR}
     total = 0
     for t in textures:
         depth = getattr(t, "depth", 1) or 1
-        total += t.width * t.height * depth * t.components * int(t.dtype[1:])
+        w, h, level_bytes = t.width, t.height, t.components * int(t.dtype[1:])
+        while True:
+            total += w * h * depth * level_bytes
+            if t.filter[0] not in mipmapped or (w == 1 and h == 1):
+                break
+            w, h = max(1, w // 2), max(1, h // 2)
     return total
 
 
