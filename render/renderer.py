@@ -226,9 +226,9 @@ class Renderer(ProgramOwner):
         self._depth.compare_func = ""  # read as a value (texelFetch), not compared
         self.shaded_fbo = self.ctx.framebuffer(color_attachments=shaded, depth_attachment=self._depth)
         sample_depth = self.ctx.depth_texture((w, h), samples=self.msaa)
-        sample_uv = self.ctx.texture((w, h), 4, dtype="f4", samples=self.msaa)
+        sample_uv = self.ctx.texture((w, h), 2, dtype="f4", samples=self.msaa)
         self.coverage_fbo = self.ctx.framebuffer(color_attachments=[sample_uv], depth_attachment=sample_depth)
-        centre_uv = self.ctx.texture((w, h), 4, dtype="f4")
+        centre_uv = self.ctx.texture((w, h), 2, dtype="f4")
         centre_depth = self.ctx.depth_renderbuffer((w, h))
         self.centre_fbo = self.ctx.framebuffer(color_attachments=[centre_uv], depth_attachment=centre_depth)
         self.fbo = self.ctx.framebuffer(color_attachments=self._targets)

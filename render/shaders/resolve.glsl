@@ -1,13 +1,13 @@
 #version 430 core
 // The resolve of multisampled --aa (render/renderer.py, RenderOptions.msaa), one full-screen triangle.
 // Inputs: the surface program's per-pixel attachments (the detail shaded once, at the pixel centre, with
-// its depth) and the coverage passes' UV and depth per sample and per pixel centre (shaders/coverage.glsl).
-// Each covered sample takes the colour of the pixel centre on its surface: the pixel's own when its centre
-// is covered and the sample continues it in depth and in UV (each within twice the change between
-// neighbouring centres on the continuous side), so that neither an outline nor a UV chart edge runs
-// between them; else the centre of the 3x3 neighbourhood nearest to the sample in depth and UV (in units
-// of those changes). A covered sample with no covered centre around it, and an uncovered sample, are
-// background.
+// its depth) and the coverage passes' (shaders/coverage.glsl): per sample its depth and the UV its
+// triangle gives the pixel centre, and per pixel the UV at the centre. Each covered sample takes the colour
+// of the pixel centre on its surface: the pixel's own when its centre is covered and the sample continues
+// it in depth and in UV (each within twice the change between neighbouring centres on the continuous
+// side), so that neither an outline nor a UV chart edge runs between them; else the centre of the 3x3
+// neighbourhood nearest to the sample in depth and UV (in units of those changes). A covered sample with
+// no covered centre around it, and an uncovered sample, are background.
 //
 //   colour   mean over the samples (so the mesh's outline is box-filtered); alpha = covered share
 //   AOVs     those of the centre that colours the most samples (the pixel's own on a tie), never
@@ -33,7 +33,7 @@ uniform sampler2D u_color;          // per pixel: linear RGB, alpha 1 where the 
 uniform sampler2D u_depth;          // per pixel: window depth of the mesh at the centre
 uniform sampler2DMS u_sample_depth; // per sample: window depth of the nearest mesh surface (1: none)
 uniform sampler2D u_uv;             // per pixel: the mesh's UV at the centre (coverage.glsl)
-uniform sampler2DMS u_sample_uv;    // per sample: the mesh's UV there
+uniform sampler2DMS u_sample_uv;    // per sample: the UV its triangle gives the pixel centre
 uniform vec2 u_near_far;            // the camera's clip planes (world units)
 uniform vec3 u_background;
 layout(location = 0) out vec4 o_color;
