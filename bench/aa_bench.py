@@ -7,8 +7,9 @@ plain supersampling with 1, 2, 4 and 16 samples, at close, middle, far and grazi
 
 Every time is the median of several frames after a warm-up (``ctx.finish()`` around each), and every
 ratio is between methods measured in the same run. FLIP is reported over the whole image and over the
-interior (pixels the mesh covers in every reference sample, eroded by one): ``--aa`` antialiases the
-detail, not the mesh silhouette, which plain supersampling also smooths. The figure
+interior (pixels the mesh covers in every reference sample, eroded by one), which sets the detail apart
+from the mesh's outline (``--aa`` antialiases the outline by coverage, supersampling by its samples). The
+figure
 ``docs/images/aa-far.png`` puts point sampling, ``--aa`` and the reference side by side on a far view of
 the bricks (``render.compare``'s labelled composite).
 
@@ -241,7 +242,7 @@ def markdown(res: dict) -> str:
         f"GL: {res['gl_renderer']} · {res['seconds']:.0f} s",
         "",
         "ms ratio: ms/frame over point sampling's, same scene and view, same run. FLIP: mean over the image; "
-        "interior: over the pixels the mesh covers fully (the silhouette is not the detail's to antialias).",
+        "interior: over the pixels the mesh covers fully (the detail apart from the mesh's outline).",
         "",
         "## Summary (medians over scenes and views)",
         "",
