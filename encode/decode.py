@@ -66,8 +66,8 @@ def _texel(flat: np.ndarray, k: int) -> np.ndarray:
 
 
 def _profile(flat: np.ndarray, k: int) -> tuple[tuple[float, float], ...]:
-    n = int(flat[k, 0])
-    vals = flat[k + 1 : k + 1 + (2 * n + 3) // 4].reshape(-1)[: 2 * n].astype(np.float64)
+    n = int(flat[k, 0])  # texel 0 the header, texel 1 the extent, then the points
+    vals = flat[k + 2 : k + 2 + (2 * n + 3) // 4].reshape(-1)[: 2 * n].astype(np.float64)
     return tuple((float(vals[2 * i]), float(vals[2 * i + 1])) for i in range(n))
 
 

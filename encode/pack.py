@@ -51,7 +51,8 @@ def _profile_texels(pts: np.ndarray) -> list[list[float]]:
         flags |= 4
     if hs.min() < 0:
         flags |= 8
-    out = [[float(len(pts)), float(flags), float(hs.min()), float(hs.max())]]
+    out = [[float(len(pts)), float(flags), float(hs.min()), float(hs.max())],
+           [float(xs.min()), float(xs.max()), 0.0, 0.0]]  # the extent: the shader's reach test
     flat = list(pts.reshape(-1))
     flat += [0.0] * ((-len(flat)) % 4)
     out += [flat[i : i + 4] for i in range(0, len(flat), 4)]

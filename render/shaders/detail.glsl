@@ -78,31 +78,42 @@ float eval_cell(vec4 cell, Ray r, float ta, float tb, vec2 xref, out vec4 info, 
     push_global(true, base, vec4(0.0, 0.0, 1.0, -1.0), range);
     int count = min(int(cell.g), CONFIG_MAX_LIST);
     int list[CONFIG_MAX_LIST];
+    // Every listed element's frame and profile scale first, and whether it can reach the ray over the
+    // range at all (profile_reaches: exact, an element that cannot has nothing to push); the jobs below
+    // run for those that can. (A SIMD group that masks branches runs a loop's body as often as its
+    // busiest lane needs: skipping inside the loop would save nothing.)
+    Frame fr[CONFIG_MAX_LIST];
+    float sg[CONFIG_MAX_LIST];
+    bool reach[CONFIG_MAX_LIST];
+    int keep[CONFIG_MAX_LIST];
+    int nk = 0;
     int k = int(cell.r);
     for (int i = 0; i < count; ++i) {
         list[i] = k;
-        k += record_length(k);
-    }
-    // One loop over jobs: each listed element (its span, its intervals clipped to it), then, beyond an
-    // isolated end, its cap element (the element's intervals there intersected with the cap's). One copy
-    // of the frame and interval code, run once per job (a SIMD group that masks branches would run a
-    // separate cap block for every element, caps or not).
-    int i = 0;
-    int end = -1;  // -1: element i itself; 0, 1: its cap at that end
-    Span sp;
-    for (int guard = 0; i < count && guard < 3 * CONFIG_MAX_LIST; ++guard) {
-        int rec = end < 0 ? list[i] : sp.cap_rec[end];
-        Element e = load_element(rec);
-        if (end < 0 && e.cap) {  // claims nothing alone: intersected with its ending element
-            ++i;
-            continue;
-        }
+        Element e = load_element(k);
+        k += e.quad ? 3 : 2;
 #if HAS_QUADRATIC || HAS_PERTURBATION
-        if (end < 0) refine = refine || e.quad || e.perturbation >= 0;
+        if (!e.cap) refine = refine || e.quad || e.perturbation >= 0;
 #endif
-        Frame f = element_frame(e, xref);
+        fr[i] = element_frame(e, xref);
+        sg[i] = perturbation_scale(e.perturbation, fr[i].s);
+        reach[i] = profile_reaches(e, fr[i], sg[i], r, range);
+        // a cap element claims nothing alone: intersected with its ending element's intervals below
+        if (reach[i] && !e.cap) keep[nk++] = i;
+    }
+    // One loop over jobs: each element that reaches (its span, its intervals clipped to it), then,
+    // beyond an isolated end, its cap element (the element's intervals there intersected with the
+    // cap's). One copy of the interval code, run once per job.
+    int j = 0;
+    int end = -1;  // -1: element keep[j] itself; 0, 1: its cap at that end
+    Span sp;
+    for (int guard = 0; j < nk && guard < 3 * CONFIG_MAX_LIST; ++guard) {
+        int i = keep[j];
+        int pos = end < 0 ? i : sp.cap_pos[end];
+        int rec = list[pos];
+        Element e = load_element(rec);
         if (end < 0) sp = element_span(e, rec, i, count, list, r);
-        element_intervals(end < 0 ? 0 : 1, e, rec, f, r);
+        element_intervals(end < 0 ? 0 : 1, e, rec, fr[pos], sg[pos], r);
         if (end < 0) {
             push_clipped(sp.range, sp.c0, sp.c1, range);
         } else {
@@ -110,14 +121,14 @@ float eval_cell(vec4 cell, Ray r, float ta, float tb, vec2 xref, out vec4 info, 
             push_capped(sp.beyond[end], range);
 #endif
         }
-        // the next job: this element's next end with a cap, else the next element
+        // the next job: this element's next end with a cap that reaches, else the next element
         int next = -1;
 #if HAS_CSG
-        if (end < 0 && sp.cap_rec[0] >= 0 && sp.beyond[0].x < sp.beyond[0].y) next = 0;
-        else if (end < 1 && sp.cap_rec[1] >= 0 && sp.beyond[1].x < sp.beyond[1].y) next = 1;
+        if (end < 0 && sp.cap_pos[0] >= 0 && sp.beyond[0].x < sp.beyond[0].y && reach[sp.cap_pos[0]]) next = 0;
+        else if (end < 1 && sp.cap_pos[1] >= 0 && sp.beyond[1].x < sp.beyond[1].y && reach[sp.cap_pos[1]]) next = 1;
 #endif
         end = next;
-        if (end < 0) ++i;
+        if (end < 0) ++j;
     }
     return first_entry(ta, info);
 }
@@ -470,70 +481,107 @@ Trace profile_stop(Trace tr, CellRay cr, vec4 c, vec2 uv0, vec3 dir) {
 
 // Algorithm 1: walk every grid cell the projected ray crosses, none skipped; a cell is evaluated only
 // where the ray gets below its maximum height; hits outside the current cell are ignored.
-// Two nested loops ("while-while"): the inner one walks on, cheaply, to the next cell with elements that
-// the ray reaches (an empty cell's base plane is tested on the way); the outer one evaluates it. A SIMD
-// machine that masks branches instead of taking them (llvmpipe) runs a loop body for all its lanes until
-// every lane is done: in one loop, every cell walked cost a whole cell evaluation.
-Trace trace_detail(vec2 uv0, float h0, vec3 dir, float kappa_dir) {
-    Trace tr;
-    tr.found = false;
-    tr.t = 0.0;
-    tr.pos = vec3(uv0, h0);
-    tr.info = vec4(0.0, 0.0, 1.0, -1.0);
-    Walk w = walk_begin(uv0, h0, dir, kappa_dir);
-    vec4 last_sub = vec4(0.0, 0.0, 1.0, -1.0);
-    int it = 0;
-    while (it < CONFIG_MAX_STEPS) {
-        CellRay cr;
-        vec4 c;
-        for (; it < CONFIG_MAX_STEPS; ++it) {
-            cr = walk_cell(w);
-            if (cr.left) return tr;
-            if (walk_below(cr)) {
-                tr.found = true;
-                tr.t = cr.t_in;
-                tr.pos = vec3(uv0 + cr.t_in * dir.xy, cr.h_in);
-                return tr;
-            }
-            c = cr.inside ? grid_cell(w.cell) : vec4(0.0);
-            if (walk_reaches(cr, c)) {
+// A trace is a state stepped by tracer_step, two nested loops ("while-while"): the inner one walks on,
+// cheaply, to the next cell with elements that the ray reaches (an empty cell's base plane is tested on
+// the way), then the cell is evaluated. A SIMD machine that masks branches instead of taking them
+// (llvmpipe) runs a loop body for all its lanes until every lane is done: with one loop, every cell
+// walked cost a whole cell evaluation. detail_sample steps the view ray and then the light ray in one
+// loop (one copy of the trace in the shader).
+struct Tracer {
+    Walk w;
+    vec4 last_sub;
+    int it;        // cells walked
+    bool done;
+    Trace tr;      // the result once done
+};
+
+Tracer tracer_begin(vec2 uv0, float h0, vec3 dir, float kappa_dir) {
+    Tracer t;
+    t.tr.found = false;
+    t.tr.t = 0.0;
+    t.tr.pos = vec3(uv0, h0);
+    t.tr.info = vec4(0.0, 0.0, 1.0, -1.0);
+    t.w = walk_begin(uv0, h0, dir, kappa_dir);
+    t.last_sub = vec4(0.0, 0.0, 1.0, -1.0);
+    t.it = 0;
+    t.done = false;
+    return t;
+}
+
+// Walk on to the next cell with elements that the ray reaches and evaluate it (or end the trace).
+void tracer_step(inout Tracer t) {
+    vec2 uv0 = t.w.uv0;
+    vec3 dir = t.w.dir;
+    CellRay cr;
+    vec4 c;
+    for (; t.it < CONFIG_MAX_STEPS; ++t.it) {
+        cr = walk_cell(t.w);
+        if (cr.left) {
+            t.done = true;
+            break;
+        }
+        if (walk_below(cr)) {
+            t.tr.found = true;
+            t.tr.t = cr.t_in;
+            t.tr.pos = vec3(uv0 + cr.t_in * dir.xy, cr.h_in);
+            t.done = true;
+            break;
+        }
+        c = cr.inside ? grid_cell(t.w.cell) : vec4(0.0);
+        if (walk_reaches(cr, c)) {
 #if CONFIG_PROFILE_STAGE > 0 && CONFIG_PROFILE_STAGE < 4
-                return profile_stop(tr, cr, c, uv0, dir);
+            t.tr = profile_stop(t.tr, cr, c, uv0, dir);
+            t.done = true;
+            break;
 #endif
-                if (c.g >= 0.5) break;
-                // empty cell: the base plane (as cell_first_hit)
-                vec2 b = height_range(cr.r, false);
-                if (b.x < cr.t_out && b.y > cr.t_in) {
-                    float t_hit = max(b.x, cr.t_in);
-                    tr.found = true;
-                    tr.t = t_hit;
-                    tr.pos = vec3(uv0 + t_hit * dir.xy, cr.r.hA + cr.r.hB * t_hit);
-                    if (cr.r.hA + cr.r.hB * t_hit < -1e-6 && last_sub.w >= 0.0) tr.info = last_sub;
-                    return tr;
-                }
+            if (c.g >= 0.5) break;
+            // empty cell: the base plane (as cell_first_hit)
+            vec2 b = height_range(cr.r, false);
+            if (b.x < cr.t_out && b.y > cr.t_in) {
+                float t_hit = max(b.x, cr.t_in);
+                t.tr.found = true;
+                t.tr.t = t_hit;
+                t.tr.pos = vec3(uv0 + t_hit * dir.xy, cr.r.hA + cr.r.hB * t_hit);
+                if (cr.r.hA + cr.r.hB * t_hit < -1e-6 && t.last_sub.w >= 0.0) t.tr.info = t.last_sub;
+                t.done = true;
+                break;
             }
-            if (!cr.inside) return tr;
-            walk_next(w, cr);
         }
-        if (it >= CONFIG_MAX_STEPS) break;
-        vec4 info;
-        float t_hit = cell_first_hit(c, cr.r, cr.t_in, cr.t_out, dir, true, last_sub, info);
-        if (t_hit < BIG) {
-            tr.found = true;
-            tr.t = t_hit;
-            tr.pos = vec3(uv0 + t_hit * dir.xy, cr.r.hA + cr.r.hB * t_hit);
-            tr.info = info;
-            return tr;
+        if (!cr.inside) {
+            t.done = true;
+            break;
         }
-        walk_next(w, cr);  // (a cell with elements is inside the grid)
-        ++it;
+        walk_next(t.w, cr);
     }
-    // the step bound ran out (never on a grid the bound was sized for): take the base plane
-    float tb = abs(dir.z) > 1e-20 ? max(-h0 / dir.z, w.t_in) : w.t_in;
-    tr.found = true;
-    tr.t = tb;
-    tr.pos = vec3(uv0 + tb * dir.xy, 0.0);
-    return tr;
+    if (t.done) return;
+    if (t.it >= CONFIG_MAX_STEPS) {
+        // the step bound ran out (never on a grid the bound was sized for): take the base plane
+        float tb = abs(dir.z) > 1e-20 ? max(-t.w.h0 / dir.z, t.w.t_in) : t.w.t_in;
+        t.tr.found = true;
+        t.tr.t = tb;
+        t.tr.pos = vec3(uv0 + tb * dir.xy, 0.0);
+        t.done = true;
+        return;
+    }
+    vec4 info;
+    float t_hit = cell_first_hit(c, cr.r, cr.t_in, cr.t_out, dir, true, t.last_sub, info);
+    if (t_hit < BIG) {
+        t.tr.found = true;
+        t.tr.t = t_hit;
+        t.tr.pos = vec3(uv0 + t_hit * dir.xy, cr.r.hA + cr.r.hB * t_hit);
+        t.tr.info = info;
+        t.done = true;
+        return;
+    }
+    walk_next(t.w, cr);  // (a cell with elements is inside the grid)
+    ++t.it;
+}
+
+// The visible point along a ray from (uv0, h0) (the light ray's, for --aa's shadows).
+Trace trace_detail(vec2 uv0, float h0, vec3 dir, float kappa_dir) {
+    Tracer t = tracer_begin(uv0, h0, dir, kappa_dir);
+    for (int guard = 0; !t.done && guard <= CONFIG_MAX_STEPS; ++guard) tracer_step(t);
+    return t.tr;
 }
 
 // texture-space direction of a world direction w in the frame (t, b, n) with scales (su, sv, sh)
@@ -592,28 +640,55 @@ bool top_sees_light(SurfaceFrame sf, vec3 pos) {
     return sf.kappa_l >= 0.0 && pos.z >= u_h_top - 1e-7;
 }
 
+// The world-space normal of a texture-space facet normal.
+vec3 world_normal(SurfaceFrame sf, vec3 nt) {
+    return normalize(nt.x / sf.scale.x * sf.t + nt.y / sf.scale.y * sf.b + nt.z / sf.scale.z * sf.n);
+}
+
+// A facet info's texture-space normal, turned towards the viewer.
+vec3 facing_normal(SurfaceFrame sf, vec4 info) {
+    vec3 nt = normalize(info.xyz);
+    return dot(nt, sf.dir) > 0.0 ? -nt : nt;
+}
+
 // Section 5.6: re-project the visible point pos (u, v, h) with facet info onto the object surface along
 // the light and trace it again; shadowed (0) where the light reaches a different facet first: the same
 // element's facet (same record, same facet normal) or the same point means lit (1).
-float shadow_lit(SurfaceFrame sf, vec3 pos, vec4 info) {
+// shadow_known: whether the answer is known without the trace (then in lit).
+bool shadow_known(SurfaceFrame sf, vec3 pos, vec4 info, out float lit) {
+    lit = 1.0;
 #if VARIANT_SHADOWS
-    if (sf.lt.z <= 0.0) return 0.0;
-    if (top_sees_light(sf, pos)) return 1.0;
+    if (sf.lt.z <= 0.0) {
+        lit = 0.0;
+        return true;
+    }
+    if (top_sees_light(sf, pos)) return true;
+    // a facet turned away from the light gets no direct light from shading whether lit or not
+    // (blinn_phong's terms are both 0): no trace (the same normal as shade_point's)
+    return dot(world_normal(sf, facing_normal(sf, info)), sf.l) <= 0.0;
+#else
+    return true;
+#endif
+}
+
+// where the light ray through pos enters the detail (at h_top)
+vec2 shadow_start(SurfaceFrame sf, vec3 pos) {
     float back = (u_h_top - pos.z) / sf.lt.z;
-    vec2 start = pos.xy + back * sf.lt.xy;
-    Trace sh = trace_detail(start, u_h_top, -sf.lt, sf.kappa_l);
+    return pos.xy + back * sf.lt.xy;
+}
+
+// lit (1) or shadowed (0), from the trace sh of the light ray towards pos
+float shadow_verdict(Trace sh, vec3 pos, vec4 info) {
     float tol = 2e-5 + 2e-3 / float(max(u_grid_size.x, u_grid_size.y));
     bool same_facet = int(sh.info.w) == int(info.w)
         && abs(dot(normalize(sh.info.xyz), normalize(info.xyz))) > 0.999;
     return (sh.found && !same_facet && distance(sh.pos, pos) > tol) ? 0.0 : 1.0;
-#else
-    return 1.0;
-#endif
 }
 
-// The world-space normal of a texture-space facet normal.
-vec3 world_normal(SurfaceFrame sf, vec3 nt) {
-    return normalize(nt.x / sf.scale.x * sf.t + nt.y / sf.scale.y * sf.b + nt.z / sf.scale.z * sf.n);
+float shadow_lit(SurfaceFrame sf, vec3 pos, vec4 info) {
+    float lit;
+    if (shadow_known(sf, pos, info, lit)) return lit;
+    return shadow_verdict(trace_detail(shadow_start(sf, pos), u_h_top, -sf.lt, sf.kappa_l), pos, info);
 }
 
 // The world position of a texture-space point (u, v, h) near the fragment's.
@@ -636,8 +711,7 @@ Material info_material(vec4 info, out int feature) {
 DetailHit shade_point(SurfaceFrame sf, vec3 pos, vec4 info, float lit) {
     DetailHit hit;
     hit.discard_fragment = false;
-    vec3 nt = normalize(info.xyz);
-    if (dot(nt, sf.dir) > 0.0) nt = -nt;
+    vec3 nt = facing_normal(sf, info);
     vec3 nw = world_normal(sf, nt);
     Material m = info_material(info, hit.feature);
 #if CONFIG_PROFILE_STAGE > 0
@@ -653,14 +727,30 @@ DetailHit shade_point(SurfaceFrame sf, vec3 pos, vec4 info, float lit) {
 }
 
 // One point sample: the visible point along the view ray through the mesh point, shaded.
+// The view ray and then the light ray are stepped by one loop (shadow_lit's steps, inline).
 DetailHit detail_sample(SurfaceFrame sf) {
-    Trace tr = trace_detail(sf.uv, u_h_top, sf.dir, sf.kappa_dir);
-    if (!tr.found) {
+    Tracer t = tracer_begin(sf.uv, u_h_top, sf.dir, sf.kappa_dir);
+    Trace view = t.tr;
+    bool shadow = false;
+    float lit = 1.0;
+    for (int guard = 0; guard <= 2 * CONFIG_MAX_STEPS + 1; ++guard) {
+        tracer_step(t);
+        if (!t.done) continue;
+        if (shadow) {
+            lit = shadow_verdict(t.tr, view.pos, view.info);
+            break;
+        }
+        view = t.tr;
+        if (!view.found || shadow_known(sf, view.pos, view.info, lit)) break;
+        t = tracer_begin(shadow_start(sf, view.pos), u_h_top, -sf.lt, sf.kappa_l);
+        shadow = true;
+    }
+    if (!view.found) {
         DetailHit hit;
         hit.discard_fragment = true;
         return hit;
     }
-    return shade_point(sf, tr.pos, tr.info, shadow_lit(sf, tr.pos, tr.info));
+    return shade_point(sf, view.pos, view.info, lit);
 }
 
 #if VARIANT_AA

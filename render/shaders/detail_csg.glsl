@@ -58,11 +58,33 @@ void clip_interval(inout vec2 iv, inout vec4 i0, inout vec4 i1, vec2 range, vec4
     if (range.y < iv.y) { iv.y = range.y; i1 = c1; }
 }
 
-// All ray / profile intervals of element e (record at texel rec) in slot `slot`, in the frame f.
-void element_intervals(int slot, Element e, int rec, Frame f, Ray r) {
+// Whether element e, in the frame f with profile scale sigma, can give the ray an interval that reaches
+// into `range`: element_intervals' intervals all lie where the ray's line, in the profile plane, is in the
+// profile's box (the wedge: anywhere above its mouth, inside the box's offsets), and push_global keeps
+// only those reaching into the range (subtractions from 8 T_EPS before it). So: the line's part in the
+// box against the range, with margins (1e-5 texture units, in the box and in t) far above the rounding
+// of either computation. An element that fails has nothing to push.
+bool profile_reaches(Element e, Frame f, float sigma, Ray r, vec2 range) {
+    if (sigma <= 1e-9) return false;  // as element_intervals: nothing
+    const float M = 1e-5;
+    vec4 box = profile_box(e.profile);
+    vec2 N2 = vec2(-f.T.y, f.T.x);
+    vec2 bx = sigma * box.xy + vec2(-M, M);
+    vec2 bh = sigma * box.zw + vec2(-M, M);
+#if HAS_PROTRUSION
+    if (u_h_top > 0.0 && (int(data_texel(e.profile).y) & 8) != 0) bh.y = BIG;  // the wedge over the mouth
+#endif
+    vec2 t = vec2(range.x - 8.0 * T_EPS - M, range.y + M);
+    t = slab_clip(t, dot(r.o - f.c, N2), dot(r.d, N2), bx);
+    t = slab_clip(t, r.hA, r.hB, bh);
+    return t.x <= t.y;
+}
+
+// All ray / profile intervals of element e (record at texel rec) in slot `slot`, in the frame f, with
+// the profile scale sigma (perturbation_scale at f.s).
+void element_intervals(int slot, Element e, int rec, Frame f, float sigma, Ray r) {
     nA[slot] = 0;
     nS[slot] = 0;
-    float sigma = perturbation_scale(e.perturbation, f.s);
     if (sigma <= 1e-9) return;
     vec2 N2 = vec2(-f.T.y, f.T.x);
     vec3 Nx = vec3(N2, 0.0);  // profile x axis in texture space
@@ -166,6 +188,7 @@ struct Span {
     vec4 c1;
     vec2 beyond[2];
     int cap_rec[2];  // texel index of the cap element's record per end, -1 none
+    int cap_pos[2];  // its position in the cell's list
 };
 
 void span_add(inout Span sp, vec2 hp, vec4 info_lo, vec4 info_hi) {
@@ -188,6 +211,8 @@ Span element_span(Element e, int rec, int i, int count, int list[CONFIG_MAX_LIST
     sp.beyond[1] = vec2(BIG, -BIG);
     sp.cap_rec[0] = -1;
     sp.cap_rec[1] = -1;
+    sp.cap_pos[0] = -1;
+    sp.cap_pos[1] = -1;
     bool done[2] = bool[2](false, false);
 #if HAS_CSG
     for (int w = 0; w < 2; ++w) {
@@ -195,7 +220,8 @@ Span element_span(Element e, int rec, int i, int count, int list[CONFIG_MAX_LIST
         int kind = rel_kind(q);
         if (kind == REL_NONE || count < 2) continue;
         int end = rel_end(q);
-        int nb = list[w == 0 ? (i + count - 1) % count : (i + 1) % count];
+        int nb_pos = w == 0 ? (i + count - 1) % count : (i + 1) % count;
+        int nb = list[nb_pos];
         Element o = load_element(nb);
         vec2 E = end_point(e, end);
         if (kind == REL_CORNER && !done[end]) {
@@ -222,6 +248,7 @@ Span element_span(Element e, int rec, int i, int count, int list[CONFIG_MAX_LIST
             span_keep(sp, r, E, out_t, rec);
             sp.beyond[end] = halfplane(r, E, -out_t);
             sp.cap_rec[end] = nb;
+            sp.cap_pos[end] = nb_pos;
             done[end] = true;
         }
     }

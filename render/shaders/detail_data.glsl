@@ -114,8 +114,13 @@ float perturbation_scale(int k, float s) {
 #endif
 }
 
-// Profile point i of the record at texel k (points two per texel after the header texel).
+// Profile point i of the record at texel k (points two per texel after the header and extent texels).
 vec2 profile_point(int k, int i) {
-    vec4 t = data_texel(k + 1 + i / 2);
+    vec4 t = data_texel(k + 2 + i / 2);
     return (i % 2) == 0 ? t.xy : t.zw;
+}
+
+// The profile's box: (min_x, max_x, min_h, max_h), unscaled by the perturbation.
+vec4 profile_box(int k) {
+    return vec4(data_texel(k + 1).xy, data_texel(k).zw);
 }

@@ -129,6 +129,14 @@ vec2 height_range(Ray r, bool above) {
     return (above == rising) ? vec2(t0, BIG) : vec2(-BIG, t0);
 }
 
+// t narrowed to where lim.x <= a + b t <= lim.y (empty when t.x > t.y).
+vec2 slab_clip(vec2 t, float a, float b, vec2 lim) {
+    if (abs(b) < 1e-20) return (a >= lim.x && a <= lim.y) ? t : vec2(BIG, -BIG);
+    float t0 = (lim.x - a) / b;
+    float t1 = (lim.y - a) / b;
+    return vec2(max(t.x, min(t0, t1)), min(t.y, max(t0, t1)));
+}
+
 // The ray parameters where lo <= h(t) <= hi.
 vec2 height_band(Ray r, float lo, float hi) {
     if (abs(r.hB) < 1e-20) return (r.hA >= lo && r.hA <= hi) ? vec2(-BIG, BIG) : vec2(BIG, -BIG);

@@ -28,7 +28,7 @@ from path_detail.encode.kernel.curves import lengths as _arc_lengths
 from path_detail.encode.kernel.curves import nearest as _closest_rows
 from path_detail.encode.kernel.curves import quad_tangent as _tangent_rows
 from path_detail.encode.paths import parse_scene
-from path_detail.encode.tolerances import COLLINEAR_EPS, COVERAGE_CHORDS, ZERO_LENGTH
+from path_detail.encode.tolerances import COLLINEAR_EPS, COVERAGE_CHORDS, EL_QUAD, REF_LIMIT, ZERO_LENGTH
 
 from helpers import scene_doc
 
@@ -508,6 +508,45 @@ def test_encoded_textures_match_the_slow_encoder_on_every_cell(seed, grid, margi
     meta = res.encoded.meta
     assert (meta["max_list"], meta["has_crossing"]) == (max(map(len, want.values())), int(bool(crossing)))
     assert crossing and any(len(lst) > 2 for lst in want.values())  # the case has crossings and busy cells
+
+
+def _profile_record_reference(points: np.ndarray) -> np.ndarray:
+    """docs/format.md "Profile record", written here: the header, the offsets' extent, the points two per texel."""
+    xs, hs = points[:, 0], points[:, 1]
+    steps = np.diff(xs)
+    flags = (1 * bool(xs.min() >= 0 or xs.max() <= 0) | 2 * bool(not (np.all(steps >= 0) or np.all(steps <= 0)))
+             | 4 * bool(hs.max() > 0) | 8 * bool(hs.min() < 0))
+    body = np.zeros(-(-2 * len(points) // 4) * 4)
+    body[: 2 * len(points)] = points.reshape(-1)
+    return np.vstack([[len(points), flags, hs.min(), hs.max()], [xs.min(), xs.max(), 0.0, 0.0],
+                      body.reshape(-1, 4)]).astype(np.float32)
+
+
+@pytest.mark.parametrize("seed", [1, 4])
+def test_profile_records_match_the_format(seed):
+    """Every listed path element's profile record, read from the data texture through its element record,
+    is the path's profile scaled by its width and depth, laid out as docs/format.md says."""
+    doc = _random_doc(seed, 14)
+    res = encode_scene(parse_scene(doc).scene, grid=16)
+    flat = res.encoded.data.reshape(-1, 4)
+    prof0 = int(flat[0, 1])
+    els = res.elements
+    checked = set()
+    for j, i in zip(*np.nonzero(res.encoded.grid[..., 1] > 0), strict=True):
+        k = int(res.encoded.grid[j, i, 0])
+        for _ in range(int(res.encoded.grid[j, i, 1])):
+            flags, refs, _, el_id = (int(v) for v in flat[k])
+            k += 3 if flags & EL_QUAD else 2
+            if els.cap[el_id] or el_id in checked:
+                continue
+            checked.add(el_id)
+            path = doc["paths"][int(els.path[el_id])]
+            scale = [path.get("width", 1.0), path.get("depth", 1.0)]
+            pts = np.array(doc["profiles"][path["profile"]]["points"]) * scale
+            want = _profile_record_reference(pts)
+            start = prof0 + refs % REF_LIMIT
+            np.testing.assert_array_equal(flat[start : start + len(want)], want, err_msg=f"element {el_id}")
+    assert len(checked) == int((~els.cap).sum())  # every path element is listed somewhere
 
 
 def test_collinear_pieces_of_two_paths_are_not_a_crossing():
