@@ -127,6 +127,9 @@ DEFAULT_LIGHT = (60.0, 50.0)
 DEFAULT_FOV = 35.0
 #: --aa's supersamples where CSG is needed (``--aa --samples N`` overrides; CONFIG_AA_SAMPLES in the GLSL)
 DEFAULT_AA_SAMPLES = 4
+#: --aa's multisampled coverage of the outline and chart edges, samples per pixel (render/renderer.py; the
+#: GPU's usual 4x, llvmpipe's most)
+DEFAULT_COVERAGE_SAMPLES = 4
 #: samples per pixel of the converged reference that comparisons and the bench measure against
 REFERENCE_SAMPLES = 64
 #: the bench's views, ``name -> (azimuth, elevation, distance in bounding radii)``

@@ -175,8 +175,10 @@ class MethodSet:
             color = r.render(camera, light, samples=passes).color[..., :3].copy()
             ms = r.time(camera, light, frames=frames, warmup=warmup,
                         samples_per_pixel=passes).ms_per_frame if frames > 0 else None
-            return Result(spec.name, color, ms, self.detail_bytes,
-                          extra={"defines": dict(r.defines), "samples": spec.samples, "aa": spec.aa})
+            far = self.detail.far_nbytes if r.defines.get("VARIANT_FAR") else 0  # --aa's far-view pyramid
+            return Result(spec.name, color, ms, self.detail_bytes + far,
+                          extra={"defines": dict(r.defines), "samples": spec.samples, "aa": spec.aa,
+                                 "far_bytes": far})
         if spec.kind == "relief":
             r = self.relief_renderer(spec.resolution, spec.fsaa)
             color = r.render(camera, light).color[..., :3].copy()

@@ -20,6 +20,7 @@ import moderngl
 import numpy as np
 
 from path_detail.encode.errors import InputError  # detail that cannot be used (one line naming the file)
+from path_detail.encode.tolerances import DEFAULT_AA_SAMPLES
 
 from .mesh import Material
 
@@ -48,6 +49,16 @@ class Detail:
     cache: str | None = None  # the cache file used, if any
     encode_options: dict[str, Any] = field(default_factory=dict)  # what load_detail encoded it with
     far_tried: bool = False  # ensure_far has asked the encoder once
+
+    @property
+    def far_nbytes(self) -> int:
+        """GPU bytes of the far-view pyramid as uploaded (two RGBA half-float textures, whole mip chain); 0
+        without one."""
+        if self.far is None:
+            return 0
+        from path_detail.encode.prefilter import levels
+
+        return sum(int(level.shape[0] * level.shape[1]) * 8 * 2 for level in levels(self.far))
 
     def ensure_far(self) -> bool:
         """Give the detail its far-view pyramid where it can have one, on demand (``--aa`` asks): a detail
@@ -150,7 +161,8 @@ class Detail:
 
 def variant_defines(
     detail: Detail | None, *, shadows: bool = True, curved: bool = False, aa: bool = False,
-    generic: bool = False, aa_samples: int = 4, aovs: bool = True, profile_stage: int = 0, far: bool = True,
+    generic: bool = False, aa_samples: int = DEFAULT_AA_SAMPLES, aovs: bool = True, profile_stage: int = 0,
+    far: bool = True,
 ) -> dict[str, int]:
     """The ``#define``s of the shader variant: only what the scene and the options call for, or with
     ``generic`` every data flag on (sizes at least the generic defaults). ``far``: with ``aa``, read the

@@ -22,6 +22,7 @@ import moderngl
 import numpy as np
 
 from path_detail.encode.errors import UsageError
+from path_detail.encode.tolerances import DEFAULT_AA_SAMPLES, DEFAULT_COVERAGE_SAMPLES
 
 from .camera import Camera, direction
 from .context import get_context, gl_renderer, parking_framebuffer
@@ -94,22 +95,18 @@ def upload_view_and_light(program: moderngl.Program, view_projection: np.ndarray
     set_uniform(program, "u_ambient", tuple(ambient))
 
 
-#: ``--aa``'s multisampled coverage: samples per pixel (the GPU's usual 4×, llvmpipe's most)
-AA_MSAA_SAMPLES = 4
-
-
 @dataclass
 class RenderOptions:
     """What to draw: ``shadows`` (section 5.6), ``curved`` (curvature tracking), ``generic`` (all-on
     variant), ``aa`` (section 5.7) with ``aa_samples``, ``msaa`` (multisampled coverage: samples per pixel,
-    0 off; None: :data:`AA_MSAA_SAMPLES` with ``aa``, off without), ``background`` linear RGB, light colour
-    and ambient term."""
+    0 off; None: ``encode.tolerances.DEFAULT_COVERAGE_SAMPLES`` with ``aa``, off without), ``background``
+    linear RGB, light colour and ambient term."""
 
     shadows: bool = True
     curved: bool | None = None  # None: from the mesh (any vertex curvature)
     generic: bool = False
     aa: bool = False
-    aa_samples: int = 4  # --aa's supersamples where CSG is needed (halfway to the pixel's corners for 4)
+    aa_samples: int = DEFAULT_AA_SAMPLES  # --aa's supersamples where CSG is needed (halfway to the corners for 4)
     msaa: int | None = None  # multisampled coverage, samples per pixel (0: off; None: 4 with aa, else off)
     aovs: bool = True  # draw the hit, normal and texture-normal buffers (False: the colour alone, faster)
     profile_stage: int = 0  # bench --profile: stop after a stage (config.glsl CONFIG_PROFILE_STAGE)
@@ -121,7 +118,7 @@ class RenderOptions:
     def coverage_samples(self) -> int:
         """Samples per pixel of the multisampled coverage (0: one sample, at the pixel centre)."""
         if self.msaa is None:
-            return AA_MSAA_SAMPLES if self.aa else 0
+            return DEFAULT_COVERAGE_SAMPLES if self.aa else 0
         return int(self.msaa)
 
 

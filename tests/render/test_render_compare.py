@@ -159,3 +159,32 @@ def test_compare_runs_the_geometry_baseline(methods):
     comp = compare(methods, ["geometry64"], cam, (60.0, 50.0), reference_samples=1, frames=1, warmup=0)
     assert not comp.skipped and [r.name for r in comp.results] == ["geometry 64²"]
     assert comp.results[0].extra["triangles"] >= 2 * 64 * 64
+
+
+def test_aa_counts_the_far_pyramid_in_its_bytes(ctx):
+    """--aa reads the far-view pyramid as well as the grid and data textures: its panel's bytes are all three,
+    as uploaded (two RGBA half-float textures with their whole mip chains); point sampling's the two."""
+    doc = scene_doc([line_path((0.0, 0.3), (1.0, 0.7)), line_path((0.2, 0.0), (0.6, 1.0))])
+    scene = parse_scene(doc).scene
+    mesh = load_mesh(SAMPLES / "plane.obj")
+    detail = as_detail(encode_scene(scene, far=True).encoded, "x")
+    assert detail.far is not None
+    ms = MethodSet(mesh, scene, detail, (32, 32), map_cache=False)
+    try:
+        cam = orbit_camera(mesh.centre, mesh.radius, (30.0, 40.0, 2.0), 35.0, (32, 32))
+        point = ms.run(MethodSpec("path"), cam, (60.0, 50.0), frames=0)
+        aa = ms.run(MethodSpec("path", aa=True), cam, (60.0, 50.0), frames=0)
+        far_textures = ms.path_renderer(True)._textures[2:]
+        assert len(far_textures) == 2
+        uploaded = 0
+        for tex in far_textures:
+            w, h = tex.size
+            while True:
+                uploaded += w * h * tex.components * 2  # half floats
+                if (w, h) == (1, 1):
+                    break
+                w, h = max(w // 2, 1), max(h // 2, 1)
+        assert point.texture_bytes == ms.detail_bytes
+        assert aa.texture_bytes == ms.detail_bytes + uploaded > ms.detail_bytes
+    finally:
+        ms.release()
