@@ -42,25 +42,32 @@ vec2 bezier_tangent(Element e, float t) {
 // Parameter of the closest point of the quadratic to x, in [0, 1]. Safeguarded Newton on
 // g(t) = (B(t) - x) . B'(t) from three seeds (0, 1/2, 1) keeps the global minimum when x is near the
 // evolute (several local minima); for a nearly straight curve g is nearly linear and one step suffices.
+// The seeds' iterations (up to 8 each) run in one loop, so a SIMD group that masks branches runs as
+// many steps as its slowest lane needs in all, not the slowest lane's count for every seed.
 float bezier_closest(Element e, vec2 x) {
     vec2 dd = 2.0 * (e.p0 - 2.0 * e.p1 + e.p2);
     float best_t = 0.0;
     float best_d = BIG;
-    for (int s = 0; s < 3; ++s) {
-        float t = 0.5 * float(s);
-        for (int it = 0; it < 8; ++it) {
-            vec2 b = bezier(e, t) - x;
-            vec2 d1 = bezier_d(e, t);
-            float g = dot(b, d1);
-            float gp = dot(d1, d1) + dot(b, dd);
-            float step = gp > 1e-24 ? g / gp : sign(g) * 0.125;
-            float tn = clamp(t - step, 0.0, 1.0);
-            if (abs(tn - t) < 1e-7) { t = tn; break; }
-            t = tn;
+    int seed = 0;
+    int it = 0;
+    float t = 0.0;
+    for (int step = 0; step < 24 && seed < 3; ++step) {
+        vec2 b = bezier(e, t) - x;
+        vec2 d1 = bezier_d(e, t);
+        float g = dot(b, d1);
+        float gp = dot(d1, d1) + dot(b, dd);
+        float dt = gp > 1e-24 ? g / gp : sign(g) * 0.125;
+        float tn = clamp(t - dt, 0.0, 1.0);
+        bool settled = abs(tn - t) < 1e-7;
+        t = tn;
+        if (settled || ++it == 8) {
+            vec2 r = bezier(e, t) - x;
+            float d = dot(r, r);
+            if (d < best_d) { best_d = d; best_t = t; }
+            ++seed;
+            it = 0;
+            t = 0.5 * float(seed);
         }
-        vec2 r = bezier(e, t) - x;
-        float d = dot(r, r);
-        if (d < best_d) { best_d = d; best_t = t; }
     }
     return best_t;
 }
