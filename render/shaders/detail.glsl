@@ -563,6 +563,9 @@ void tracer_step(inout Tracer t) {
         t.done = true;
         return;
     }
+#if CONFIG_PROFILE_STAGE > 0 && CONFIG_PROFILE_STAGE < 4
+    t.done = true;  // (the early profile stages stop in the walk above: no cell evaluation compiled)
+#else
     vec4 info;
     float t_hit = cell_first_hit(c, cr.r, cr.t_in, cr.t_out, dir, true, t.last_sub, info);
     if (t_hit < BIG) {
@@ -575,6 +578,7 @@ void tracer_step(inout Tracer t) {
     }
     walk_next(t.w, cr);  // (a cell with elements is inside the grid)
     ++t.it;
+#endif
 }
 
 // The visible point along a ray from (uv0, h0) (the light ray's, for --aa's shadows).
