@@ -67,6 +67,7 @@ def bake(
     t0 = time.perf_counter()
     dest = output or default_output(source)
     _check_suffix(dest, bk.HEIGHT_SUFFIXES, "-o")
+    check_destination(dest, "-o")  # before the work: the default beside the input too
     if normal is not None:
         _check_suffix(normal, bk.NORMAL_SUFFIXES, "--normal")
         check_destination(normal, "--normal")
@@ -91,6 +92,14 @@ def bake(
     h_top = float(els.max_h.max()) if els.n else 0.0
     h_min, h_top = min(h_min, 0.0), max(h_top, 0.0)
     png = dest.suffix.lower() == ".png"
+    if png and (not 0.0 <= mid_level <= 1.0 or (h_min < 0.0 and mid_level <= 0.0)
+                or (h_top > 0.0 and mid_level >= 1.0)):
+        # the base (h = 0) is stored as the mid-level itself: no --scale moves it into the PNG's [0, 1]
+        side = ("within [0, 1] (the base is stored as it)" if not 0.0 <= mid_level <= 1.0 else
+                "above 0 (the paths go below the base)" if h_min < 0.0 and mid_level <= 0.0 else
+                "below 1 (the paths rise above the base)")
+        raise UsageError(f"--mid-level {mid_level:g}: a PNG holds [0, 1], so the mid-level must be {side}; "
+                         "no --scale can fit it (or write .exr)")
     if scale is None:
         scale = bk.fitting_scale(h_min, h_top, mid_level, vec_scale) if png else vec_scale
     if png:

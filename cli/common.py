@@ -2,13 +2,11 @@
 
 from __future__ import annotations
 
-import contextlib
 import json
 import os
 import sys
-import tempfile
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from functools import wraps
 from pathlib import Path
 from typing import Any
@@ -19,6 +17,7 @@ from rich.markup import escape
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
 from path_detail.encode.errors import USER_ERRORS, UsageError
+from path_detail.encode.files import atomic_output
 
 console = Console(stderr=True, highlight=False)
 out = Console(highlight=False)
@@ -33,7 +32,22 @@ def fail(message: str) -> None:
 #: Keyword arguments of the commands that name something they write: the option's name, and whether
 #: the destination may be a folder (``-o`` of ``demo``, ``bench`` and ``render --turntable … -o frames/``).
 DESTINATIONS = {"output": ("-o", True), "report": ("--report", False), "svg": ("--svg", False),
-                "overlay_png": ("--overlay", False)}
+                "overlay_png": ("--overlay", False), "normal": ("--normal", False), "material": ("--material", False),
+                "export": ("--export", True)}
+
+
+DESTINATIONS_FOLDER_OK = {option: folder_ok for option, folder_ok in DESTINATIONS.values()}
+
+
+def distinct_destinations(given: dict[str, Path]) -> None:
+    """Raise :class:`UsageError` where two options name the same file (the later write would replace the
+    earlier output)."""
+    seen: dict[Path, str] = {}
+    for option, path in given.items():
+        key = path.resolve()
+        if key in seen:
+            raise UsageError(f"{seen[key]} and {option} name the same file ({path}): give each its own")
+        seen[key] = option
 
 
 def check_destination(path: str | os.PathLike[str], option: str, *, folder_ok: bool = False) -> None:
@@ -63,9 +77,11 @@ def handles_errors(fn: Callable[..., Any]) -> Callable[..., Any]:
     @wraps(fn)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
         try:
-            for name, (option, folder_ok) in DESTINATIONS.items():
-                if isinstance(kwargs.get(name), os.PathLike | str):
-                    check_destination(kwargs[name], option, folder_ok=folder_ok)
+            given = {option: Path(kwargs[name]) for name, (option, _) in DESTINATIONS.items()
+                     if isinstance(kwargs.get(name), os.PathLike | str)}
+            for option, path in given.items():
+                check_destination(path, option, folder_ok=DESTINATIONS_FOLDER_OK[option])
+            distinct_destinations(given)
             return fn(*args, **kwargs)
         except typer.Exit:
             raise
@@ -91,55 +107,6 @@ def _one_line(exc: BaseException) -> str:
     if isinstance(exc, OSError) and exc.filename:
         return f"{exc.filename}: {exc.strerror or exc}"
     return " ".join(str(exc).split()) or type(exc).__name__
-
-
-@contextlib.contextmanager
-def atomic_output(dest: str | os.PathLike[str]) -> Iterator[Path]:
-    """Yield a temporary path beside ``dest`` (same suffix); rename it onto ``dest`` only on success.
-
-    On any exception inside the block the temporary file is removed, ``dest`` is left as it was (absent,
-    or its previous content), and folders made for it are removed again; an ``OSError`` that names the
-    temporary file, or no file, is re-raised as one that names ``dest``.
-    """
-    dest = Path(dest)
-    made = [p for p in (dest.parent, *dest.parent.parents) if not p.exists()]
-    dest.parent.mkdir(parents=True, exist_ok=True)
-    tmp_path: Path | None = None
-    try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{dest.stem}.", suffix=dest.suffix or ".tmp", dir=dest.parent)
-        os.close(fd)
-        tmp_path = Path(tmp)
-        try:
-            yield tmp_path
-        except OSError as exc:  # say which output failed, not which temporary name
-            renamed = _naming(exc, tmp_path, dest)
-            if renamed is None:
-                raise
-            raise renamed from exc
-        # mkstemp makes the file private (0600); give the output the usual permissions under the umask
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp_path, 0o666 & ~umask)
-        os.replace(tmp_path, dest)
-        made = []
-    finally:
-        if tmp_path is not None and tmp_path.exists():
-            tmp_path.unlink()
-        for folder in made:  # innermost first; stop at the first one something else has filled
-            try:
-                folder.rmdir()
-            except OSError:
-                break
-
-
-def _naming(exc: OSError, tmp: Path, dest: Path) -> OSError | None:
-    """``exc`` said of ``dest`` where it names ``tmp`` or no file at all (None: leave it as it is)."""
-    named = exc.filename
-    if exc.errno is not None and (named is None or isinstance(named, str | os.PathLike) and Path(named) == tmp):
-        return OSError(exc.errno, exc.strerror or os.strerror(exc.errno), str(dest))  # the errno's subclass
-    if exc.errno is None and len(exc.args) == 1 and str(tmp) in str(exc.args[0]):
-        return OSError(str(exc.args[0]).replace(str(tmp), str(dest)))
-    return None
 
 
 def write_json(dest: str | os.PathLike[str], data: Any) -> None:

@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import contextlib
 from pathlib import Path
 
 import typer
@@ -10,7 +11,15 @@ from rich.table import Table
 
 from path_detail.encode import tolerances as tol
 
-from .common import UsageError, console, handles_errors, out, write_report
+from .common import (
+    UsageError,
+    check_destination,
+    console,
+    distinct_destinations,
+    handles_errors,
+    out,
+    write_report,
+)
 
 
 def default_output(src: Path) -> Path:
@@ -39,10 +48,17 @@ def encode(
     from path_detail.encode.exr import write_encoded
 
     dest = output or default_output(source)
+    if dest.suffix.lower() != ".exr":
+        raise UsageError(f"-o {dest}: the encoding is an OpenEXR file (.exr)")
+    check_destination(dest, "-o")  # before the work: the default beside the input too
+    if report is not None:
+        distinct_destinations({"-o": dest, "--report": report})
     world: dict = {}
     if mesh is None or source.suffix.lower() == ".svg":
         try:
-            res = encode_file(source, grid=grid, margin_cells=margin, far=far)
+            with console.status("encoding, then the far-view pyramid (brute force over the solid)") if far \
+                    else contextlib.nullcontext():
+                res = encode_file(source, grid=grid, margin_cells=margin, far=far)
         except ValueError as exc:
             if "world_paths: Extra inputs" in str(exc):  # 3D paths, but no mesh to carry them onto
                 raise UsageError(f"{source}: world_paths: world-space paths need --mesh model.obj") from None

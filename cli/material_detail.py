@@ -175,6 +175,8 @@ def model_detail(model: Path, detail: Path | None, no_detail: bool) -> tuple[Pat
     vectorized (and cached) — or ``None`` with ``no_detail``; and, for a map, where it came from in words."""
     from path_detail.render.detail import find_sidecar
 
+    if no_detail and detail is not None:
+        raise InputError(f"--no-detail and --detail {detail}: give one of them", location="--detail")
     source = None if no_detail else (detail or find_sidecar(model))
     if source is not None or no_detail:
         return source, None

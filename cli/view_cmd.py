@@ -44,7 +44,8 @@ def _load(model: Path, detail: Path | None, no_detail: bool, relief_size: int):
         from path_detail.encode.encoder import load_any
         from path_detail.render.baselines.relief import relief_maps
 
-        relief = relief_maps(load_any(source).scene, relief_size)
+        with console.status(f"relief map {relief_size}² for the split view (cached after the first time)"):
+            relief = relief_maps(load_any(source).scene, relief_size)
     return mesh, scene, relief, source, from_material
 
 
@@ -69,6 +70,10 @@ def view(
         if export.exists() and not export.is_dir():
             raise UsageError(f"--export {export}: is a file")
         check_destination(export / "index.html", "--export")
+        if port or open_browser:
+            raise UsageError("--export writes the page and serves nothing: drop --port / --open")
+        if report is not None and export.resolve() in (report.resolve(), *report.resolve().parents):
+            raise UsageError(f"--report {report}: not inside --export {export} (the page's own folder)")
     with Timer() as t_load:
         mesh, scene, relief, source, from_material = _load(model, detail, no_detail, relief_size)
         site = build_site(mesh, scene, relief=relief, title=model.name)
@@ -78,7 +83,9 @@ def view(
     table = Table(show_header=False, box=None, pad_edge=False)
     table.add_row("mesh", f"{model} · {len(mesh.faces)} triangles")
     table.add_row("detail", detail_text)
-    table.add_row("relief", f"{relief.resolution}² split view" if relief is not None else "none")
+    table.add_row("relief", f"{relief.resolution}² split view" if relief is not None else
+                  "none (an encoded .exr has no paths to rasterize: give the .paths.json / .svg)"
+                  if scene is not None and relief_size > 0 else "none")
     table.add_row("variant", " ".join(f"{k}={v}" for k, v in variant.items()))
     table.add_row("files", f"{len(site.files)} · {site.nbytes / 1e6:.1f} MB · built in {t_load.seconds:.1f} s")
     data = {"command": "view", "model": str(model), "detail": None if scene is None else str(source),

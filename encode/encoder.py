@@ -6,6 +6,7 @@
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -82,8 +83,8 @@ def encode_scene(
     antialiasing margin in cells added to every footprint; ``far`` adds the far-view pyramid
     (``encode.prefilter``; skipped with a warning above ``prefilter.MAX_ELEMENTS`` elements)."""
     t0 = time.perf_counter()
-    if margin_cells < 0:
-        raise InputError(f"--margin must be >= 0 (got {margin_cells})", location="--margin")
+    if not (math.isfinite(margin_cells) and margin_cells >= 0):
+        raise InputError(f"--margin must be a number >= 0 (got {margin_cells})", location="--margin")
     els = flatten(scene)
     real = ~els.cap
     size = parse_grid(grid)
@@ -131,10 +132,21 @@ def encode_scene(
     )
 
 
+#: images that are not paths documents (``load_any`` says so rather than failing to parse them as JSON)
+IMAGE_SUFFIXES = (".png", ".tif", ".tiff", ".jpg", ".jpeg", ".hdr")
+
+
 def load_any(path: str | Path) -> LoadedScene:
-    """paths.json or SVG, by extension."""
+    """paths.json or SVG, by extension; an image (an encoded EXR, a height map) is refused in one line."""
     path = Path(path)
-    if path.suffix.lower() == ".svg":
+    suffix = path.suffix.lower()
+    if suffix == ".exr":
+        raise InputError.at(str(path), "an encoded EXR (or an image) is not a paths document: give the "
+                                       ".paths.json or .svg it came from")
+    if suffix in IMAGE_SUFFIXES:
+        raise InputError.at(str(path), "an image is not a paths document: vectorize it first "
+                                       "(path-detail vectorize), then give the .paths.json")
+    if suffix == ".svg":
         from .svg import read_svg
 
         return read_svg(path)

@@ -10,7 +10,6 @@ Metadata lives in header attributes prefixed ``pathdetail:`` (docs/format.md).
 from __future__ import annotations
 
 import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -18,6 +17,7 @@ import numpy as np
 import OpenImageIO as oiio
 
 from .errors import EncodedReadError
+from .files import atomic_output
 
 PREFIX = "pathdetail:"
 
@@ -64,18 +64,17 @@ def _spec(name: str, arr: np.ndarray, full: tuple[int, int]) -> oiio.ImageSpec:
 
 
 def write_encoded(path: str | os.PathLike[str], enc: Encoded) -> None:
-    """Write atomically: a temporary file beside ``path`` renamed onto it once complete."""
+    """Write atomically (:func:`encode.files.atomic_output`: a temporary file beside ``path`` renamed onto it
+    once complete, with the usual permissions)."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
     parts = [("grid", enc.grid), ("data", enc.data)] + ([("far", enc.far)] if enc.far is not None else [])
     full = (max(a.shape[1] for _, a in parts), max(a.shape[0] for _, a in parts))
     specs = tuple(_spec(name, arr, full) for name, arr in parts)
     for spec in specs:
         for k, v in enc.meta.items():
             spec.attribute(PREFIX + k, v if isinstance(v, str | float) else int(v))
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=".exr", dir=path.parent)
-    os.close(fd)
-    try:
+    with atomic_output(path) as tmp_path:
+        tmp = str(tmp_path)
         out = oiio.ImageOutput.create(tmp)
         if out is None or not out.open(tmp, specs):
             raise OSError(f"{path}: cannot write EXR: {oiio.geterror()}")
@@ -88,10 +87,6 @@ def write_encoded(path: str | os.PathLike[str], enc: Encoded) -> None:
         out.close()
         if not ok:
             raise OSError(f"{path}: cannot write EXR: {out.geterror()}")
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
 
 
 def read_encoded(path: str | os.PathLike[str]) -> Encoded:

@@ -176,6 +176,23 @@ CASES = [
                                     "--material", "{file}/m.png"]),
     ("bake-report-under-a-file", ["bake", BRICKS, "--size", "16", "-o", "{out}/h.png", "--report", "{file}/r.json"]),
     ("bake-unknown-option", ["bake", BRICKS, "--bogus"]),
+    ("bake-output-is-a-folder", ["bake", BRICKS, "--size", "16", "-o", "{out}"]),
+    ("bake-report-is-the-output", ["bake", BRICKS, "--size", "16", "-o", "{out}/h.png", "--report", "{out}/h.png"]),
+    ("bake-mid-level-zero-png", ["bake", BRICKS, "--size", "16", "--mid-level", "0", "-o", "{out}/h.png"]),
+    ("bake-mid-level-two-png", ["bake", BRICKS, "--size", "16", "--mid-level", "2", "-o", "{out}/h.png"]),
+    ("bake-an-encoded-exr", ["bake", "{in}/garbage.exr", "--size", "16", "-o", "{out}/h.png"]),
+    ("bake-an-image", ["bake", "{in}/flat.png", "--size", "16", "-o", "{out}/h.png"]),
+    # encode, more
+    ("encode-margin-nan", ["encode", BRICKS, "--margin", "nan", "-o", "{out}/e.exr"]),
+    ("encode-margin-inf", ["encode", BRICKS, "--margin", "inf", "-o", "{out}/e.exr"]),
+    ("encode-output-not-exr", ["encode", BRICKS, "-o", "{out}/e.png"]),
+    ("encode-output-is-a-folder", ["encode", BRICKS, "-o", "{out}/sub.exr"]),
+    ("encode-report-is-the-output", ["encode", BRICKS, "-o", "{out}/e.exr", "--report", "{out}/e.exr"]),
+    # view (what fails before anything is served or written)
+    ("view-detail-and-no-detail", ["view", PLANE, "--detail", BRICKS, "--no-detail"]),
+    ("view-export-and-port", ["view", PLANE, "--relief-size", "0", "--export", "{out}/site", "--port", "8000"]),
+    ("view-report-inside-export", ["view", PLANE, "--relief-size", "0", "--export", "{out}/site",
+                                   "--report", "{out}/site/index.html"]),
 ]
 
 
@@ -187,6 +204,7 @@ def _make_inputs(root: Path) -> dict[str, str]:
     inp.mkdir()
     out.mkdir()
     (out / "keep.txt").write_text("from before\n")
+    (out / "sub.exr").mkdir()  # a folder where an output file is asked for
     (inp / "file").write_text("a file, not a folder\n")
     for name in ("garbage.png", "garbage.json", "garbage.svg", "garbage.obj", "garbage.exr"):
         (inp / name).write_bytes(b"\x00\x9fnot what the suffix says {<\n" * 8)

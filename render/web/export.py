@@ -20,6 +20,7 @@ and the R8 material index, both row 0 at ``v = 0``.
 
 from __future__ import annotations
 
+import errno
 import io
 import json
 import math
@@ -219,21 +220,40 @@ def _jsonable(value: Any) -> Any:
 
 
 def write_site(site: Site, folder: str | os.PathLike[str]) -> list[Path]:
-    """Write ``site`` into ``folder`` (made if missing): the files go to a temporary folder beside it
-    first, then each is renamed into place, so a failure leaves no half-written file."""
+    """Write ``site`` into ``folder``: every file goes to a temporary folder beside it first; a new folder is
+    then that folder renamed, an existing one gets the files renamed in only once all are written and none
+    of its names is taken by a folder. A failure leaves ``folder`` as it was (a folder made for it removed);
+    errors name the file in ``folder`` they concern."""
     folder = Path(folder)
-    folder.mkdir(parents=True, exist_ok=True)
+    for name in site.files:
+        if (folder / name).is_dir():
+            raise OSError(errno.EISDIR, "is a folder, where the page puts a file", str(folder / name))
+    made = [p for p in (folder, *folder.parents) if not p.exists()]
+    folder.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{folder.name}.", dir=folder.parent))
     try:
-        for name, data in site.files.items():
-            (tmp / name).write_bytes(data)
         umask = os.umask(0)
         os.umask(umask)
-        written = []
-        for name in site.files:
+        for name, data in site.files.items():
+            try:
+                (tmp / name).write_bytes(data)
+            except OSError as exc:  # a full disk, say: name the output, not the temporary file
+                raise OSError(exc.errno, exc.strerror or str(exc), str(folder / name)) from exc
             os.chmod(tmp / name, 0o666 & ~umask)
-            os.replace(tmp / name, folder / name)
-            written.append(folder / name)
-        return written
+        if not folder.exists():
+            os.chmod(tmp, 0o777 & ~umask)
+            os.replace(tmp, folder)
+        else:
+            for name in site.files:
+                os.replace(tmp / name, folder / name)
+        made = []
+        return [folder / name for name in site.files]
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
+        for made_folder in made:  # innermost first (the folder itself was never made: skip it)
+            if not made_folder.exists():
+                continue
+            try:
+                made_folder.rmdir()
+            except OSError:
+                break
