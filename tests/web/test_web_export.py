@@ -110,3 +110,21 @@ def test_one_source_compiles_for_desktop_gl_and_for_gles_300(exported):
     # and what the page compiles is that source with the defines three.js writes after the #version line
     page = manifest["shaders"]["surface"]["fragment"]
     assert page == assemble("surface.glsl", None, extra={"FRAGMENT_SHADER": 1}, target="es").text
+
+
+def test_an_export_that_cannot_finish_leaves_the_folder_as_it_was(tmp_path, capsys):
+    """A folder standing where the page puts a file: exit 2 naming it, before any file of the page is moved
+    in (the old page stays whole); into a new folder, the page arrives whole or not at all."""
+    site = tmp_path / "site"
+    (site / "model.glb").mkdir(parents=True)
+    (site / "index.html").write_text("the old page\n")
+    code = run(["view", str(SAMPLES / "plane.obj"), "--relief-size", "0", "--export", str(site)])
+    assert code == 2
+    err = capsys.readouterr().err
+    assert "model.glb" in err and "is a folder" in err
+    assert (site / "index.html").read_text() == "the old page\n"
+    assert sorted(p.name for p in site.iterdir()) == ["index.html", "model.glb"]
+    assert [p.name for p in tmp_path.iterdir()] == ["site"]  # no temporary folder left beside it
+    fresh = tmp_path / "deep" / "fresh"
+    assert run(["view", str(SAMPLES / "plane.obj"), "--relief-size", "0", "--export", str(fresh)]) == 0
+    assert {"index.html", "scene.json", "scene.bin", "model.glb"} <= {p.name for p in fresh.iterdir()}
