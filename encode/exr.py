@@ -18,6 +18,7 @@ import OpenImageIO as oiio
 
 from .errors import EncodedReadError
 from .files import atomic_output
+from .pack import LAYOUT_VERSION
 
 PREFIX = "pathdetail:"
 
@@ -115,8 +116,9 @@ def read_encoded(path: str | os.PathLike[str]) -> Encoded:
         inp.close()
     if meta.get("format") != "path-detail/textures":
         raise EncodedReadError.at(path, "not a path-detail texture file (no pathdetail:format attribute)")
-    if int(meta.get("version", 0)) != 1:
-        raise EncodedReadError.at(path, f"texture layout version {meta.get('version')} is not supported (expected 1)")
+    if int(meta.get("version", 0)) != LAYOUT_VERSION:
+        raise EncodedReadError.at(path, f"texture layout version {meta.get('version')} is not supported (expected "
+                                        f"{LAYOUT_VERSION}: encode its paths.json again)")
     return Encoded(grid=parts[0], data=parts[1], meta=meta, far=far)
 
 

@@ -28,7 +28,7 @@ from .tolerances import (
     REF_LIMIT,
 )
 
-LAYOUT_VERSION = 1
+LAYOUT_VERSION = 2  # 2: profile records gained their x extent (texel 1); 1 is no longer read
 
 
 @dataclass

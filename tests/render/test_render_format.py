@@ -32,7 +32,7 @@ def test_cell_flags_match_the_encoder():
 
 
 def test_layout_version():
-    assert pack.LAYOUT_VERSION == 1
+    assert pack.LAYOUT_VERSION == 2  # profile records with their x extent
 
 
 def test_every_shader_constant_is_the_tables_and_declared_once():
@@ -64,3 +64,29 @@ def test_generated_text_follows_the_table(monkeypatch):
     monkeypatch.setattr(tolerances, "REF_LIMIT", 1234)
     assert "const int REF_LIMIT = 1234;" in generated_constants()
     assert "const int REF_LIMIT = 1234;" in _fragment()
+
+
+def test_a_file_of_an_earlier_layout_is_refused_in_one_line(tmp_path):
+    """Version 1 files lack the profile records' extent texel: read as version 2 they would draw wrong
+    geometry, so the reader refuses them, naming the file and what to do."""
+    import dataclasses
+
+    import pytest
+
+    from path_detail.encode.encoder import encode_scene
+    from path_detail.encode.errors import EncodedReadError
+    from path_detail.encode.exr import read_encoded, write_encoded
+    from path_detail.encode.paths import parse_scene
+
+    from helpers import line_path, scene_doc
+
+    enc = encode_scene(parse_scene(scene_doc([line_path((0.1, 0.5), (0.9, 0.5))])).scene).encoded
+    assert read_encoded(_write(tmp_path / "now.exr", enc, write_encoded)).meta["version"] == 2
+    old = dataclasses.replace(enc, meta={**enc.meta, "version": 1})
+    with pytest.raises(EncodedReadError, match=r"old\.exr: texture layout version 1 is not supported .*encode"):
+        read_encoded(_write(tmp_path / "old.exr", old, write_encoded))
+
+
+def _write(path, enc, write):
+    write(path, enc)
+    return path
