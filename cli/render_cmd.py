@@ -48,8 +48,8 @@ def _aov_list(text: str | None) -> list[str]:
 @handles_errors
 def render(
     model: Annotated[Path, typer.Argument(help="Mesh file (OBJ, PLY, glTF, GLB).")],
-    output: Annotated[Path | None, typer.Option("-o", "--output", help="Image: .png (8-bit sRGB) or .exr "
-                                                 "(linear float). Default: MODEL_STEM.png here.")] = None,
+    output: Annotated[Path | None, typer.Option("-o", "--output", help="Image: .png / .tif / .jpg (8-bit "
+                                                 "sRGB) or .exr (linear float). Default: MODEL_STEM.png here.")] = None,
     detail: Annotated[Path | None, typer.Option("--detail", help="Encoded .exr, or .paths.json / .svg.")] = None,
     no_detail: Annotated[bool, typer.Option("--no-detail", help="Ignore any sidecar detail.")] = False,
     size: Annotated[str, typer.Option("--size", help="WxH pixels.")] = "512x512",
