@@ -153,29 +153,15 @@ void pick_offer(inout Pick p, float w, vec3 pos, vec4 info) {
     if (w > p.w) { p.w = w; p.pos = pos; p.info = info; }
 }
 
-// Outside another feature's shadow (1) or in it (0): the visible point pos of element rec traced
-// towards the light (the element's own shadow is found in its profile plane instead).
-// A hit within `margin` of the point is the point's own surface (its position comes from the element's
-// straight approximation, the trace's from the refined curve).
-float external_lit(SurfaceFrame sf, vec3 pos, int rec, float margin) {
-#if VARIANT_SHADOWS
-    if (sf.lt.z <= 0.0) return 0.0;
-    if (top_sees_light(sf, pos)) return 1.0;
-    float back = (u_h_top - pos.z) / sf.lt.z;
-    Trace sh = trace_detail(pos.xy + back * sf.lt.xy, u_h_top, -sf.lt, sf.kappa_l);
-    float tol = 2e-5 + 2e-3 / float(max(u_grid_size.x, u_grid_size.y));
-    int other = int(sh.info.w);
-    return (sh.found && other >= 0 && other != rec && distance(sh.pos, pos) > tol + margin) ? 0.0 : 1.0;
-#else
-    return 1.0;
-#endif
-}
-
 // Region sampling (section 5.7) of the isolated element at texel rec, for the part of the footprint the
-// centre ray's cell can resolve. Adds the weighted colours to acc and returns the share of the footprint
-// resolved; -1 when region sampling does not apply here (the caller supersamples): a rising chord on a
-// curved mesh, or an element end within the footprint's reach.
-float region_sample(SurfaceFrame sf, int rec, CellRay cr, vec4 duv, inout vec3 acc, inout Pick pick) {
+// centre ray's cell can resolve. Adds the weighted colours to acc (acc0: the same where another feature
+// shadows the footprint's centre) and returns the share of the footprint resolved; -1 when region
+// sampling does not apply here (the caller supersamples): a rising chord on a curved mesh, or an element
+// end within the footprint's reach. ext: the visible point of the footprint's centre and the margin
+// for its light ray (aa_flush; margin < 0: none to trace, acc holds).
+float region_sample(SurfaceFrame sf, int rec, CellRay cr, vec4 duv, inout vec3 acc, inout vec3 acc0,
+                    inout Pick pick, out vec4 ext) {
+    ext = vec4(0.0, 0.0, 0.0, -1.0);
     Ray r = cr.r;
     if (r.hB > -1e-9) return -1.0;
     Element e = load_element(rec);
@@ -259,14 +245,12 @@ float region_sample(SurfaceFrame sf, int rec, CellRay cr, vec4 duv, inout vec3 a
     float hi = fp.lo + fp.s;
     // shadows other features cast (its own are found in the profile plane below): the visible point of
     // the footprint's centre traced towards the light, once for the whole footprint
-    float ext = 1.0;
 #if VARIANT_SHADOWS
     {
         float key;
         int w = envelope_winner(0, 0.0, key);
         if (w != -2 && key <= cr.t_out + 1e-6) {
-            vec3 pos = vec3(r.o + key * r.d, r.hA + r.hB * key);
-            ext = external_lit(sf, pos, rec, fp.s + 0.1 * half_width);
+            ext = vec4(r.o + key * r.d, r.hA + r.hB * key, fp.s + 0.1 * half_width);
         }
     }
 #endif
@@ -308,22 +292,25 @@ float region_sample(SurfaceFrame sf, int rec, CellRay cr, vec4 duv, inout vec3 a
         vec2 Xa = vec2(d0 + a + dd * ka, r.hA + r.hB * ka);
         vec2 Xb = vec2(d0 + b + dd * kb, r.hA + r.hB * kb);
         float lit_part = share;
+        float lit0 = share;  // in another feature's shadow
 #if VARIANT_SHADOWS
         if (sf.lt.z <= 0.0) {
             lit_part = 0.0;
+            lit0 = 0.0;
         } else {
             // the delimiting points re-projected towards the light: the part of the piece the light meets
             // first, in the element's own profile plane
             float ca = Xa.x - dl * Xa.y / hl;
             float cb = Xb.x - dl * Xb.y / hl;
             lit_part = lit_share(w, ca, cb, a, b, fp);
-            lit_part *= ext;
+            lit0 = lit_part * 0.0;
         }
 #endif
         vec3 nw = world_normal(sf, nt);
         vec3 c_lit = blinn_phong(mat, nw, sf.l, sf.view, 1.0);
         vec3 c_dark = blinn_phong(mat, nw, sf.l, sf.view, 0.0);
         acc += lit_part * c_lit + (share - min(lit_part, share)) * c_dark;
+        acc0 += lit0 * c_lit + (share - min(lit0, share)) * c_dark;
         resolved += share;
         float km = 0.5 * (ka + kb);
         vec3 pos = vec3(r.o + 0.5 * (a + b) * N2 + km * r.d, r.hA + r.hB * km);
@@ -338,6 +325,95 @@ bool base_crossing(SurfaceFrame sf, CellRay cr, out vec3 pos) {
     float tb = max(bt.x, cr.t_in);
     pos = vec3(sf.uv + tb * sf.dir.xy, cr.r.hA + cr.r.hB * tb);
     return bt.x < cr.t_out && bt.y > cr.t_in;
+}
+
+// --- the contributions, their light rays traced after the walk ------------------------------------------
+// The walk records each contribution to the colour (an event: its weight, and a region's two colours or
+// a supersampled cell's samples) and the light rays they need (queries); aa_flush traces every query in
+// one loop (one copy of the trace in the shader, stepped by tracer_step: a group's lanes trace their
+// queries side by side), then adds the events up in the walk's order (the sums of a colour computed in
+// place). The walk pauses for a flush when the next cell might not fit.
+const int AA_EVENTS = CONFIG_AA_SAMPLES + 4;
+const int AA_QUERIES = 2 * CONFIG_AA_SAMPLES + 4;
+float gEv_w[AA_EVENTS];     // weight
+vec3 gEv_c1[AA_EVENTS];     // region: colour lit (or with no query)
+vec3 gEv_c0[AA_EVENTS];     // region: colour in another feature's shadow
+int gEv_q0[AA_EVENTS];      // first query
+int gEv_q1[AA_EVENTS];      // region: -1; samples: one past the last query
+int gEv_n;
+vec3 gQ_pos[AA_QUERIES];    // visible point
+vec4 gQ_info[AA_QUERIES];   // its facet info (a region: (0, 0, 0, record))
+float gQ_margin[AA_QUERIES]; // a region's margin; -1 a sample (shadow_lit's test)
+float gQ_lit[AA_QUERIES];
+int gQ_n;
+
+void aa_query(vec3 pos, vec4 info, float margin) {
+    gQ_pos[gQ_n] = pos;
+    gQ_info[gQ_n] = info;
+    gQ_margin[gQ_n] = margin;
+    ++gQ_n;
+}
+
+// Whether query q's answer is known without tracing (then in lit).
+bool aa_known(SurfaceFrame sf, int q, out float lit) {
+    if (gQ_margin[q] < 0.0) return shadow_known(sf, gQ_pos[q], gQ_info[q], lit);
+    lit = 1.0;
+    if (sf.lt.z <= 0.0) {
+        lit = 0.0;
+        return true;
+    }
+    return top_sees_light(sf, gQ_pos[q]);
+}
+
+// Query q's answer from the trace sh of its light ray: a sample as shadow_lit; a region's centre is
+// outside another feature's shadow unless the light meets another element first (a hit within the
+// margin of the point is the point's own surface: its position comes from the element's straight
+// approximation, the trace's from the refined curve).
+float aa_verdict(Trace sh, int q) {
+    vec3 pos = gQ_pos[q];
+    if (gQ_margin[q] < 0.0) return shadow_verdict(sh, pos, gQ_info[q]);
+    float tol = 2e-5 + 2e-3 / float(max(u_grid_size.x, u_grid_size.y));
+    int other = int(sh.info.w);
+    int rec = int(gQ_info[q].w);
+    return (sh.found && other >= 0 && other != rec && distance(sh.pos, pos) > tol + gQ_margin[q]) ? 0.0 : 1.0;
+}
+
+// Trace the queries, add the events to acc in order, and empty both lists.
+void aa_flush(SurfaceFrame sf, inout vec3 acc) {
+    int q = 0;
+    bool tracing = false;
+    int steps = 0;
+    Tracer t;
+    for (int guard = 0; q < gQ_n && guard < AA_QUERIES * (CONFIG_MAX_STEPS + 2); ++guard) {
+        if (!tracing) {
+            float lit;
+            if (aa_known(sf, q, lit)) {
+                gQ_lit[q++] = lit;
+                continue;
+            }
+            t = tracer_begin(shadow_start(sf, gQ_pos[q]), u_h_top, -sf.lt, sf.kappa_l);
+            tracing = true;
+            steps = 0;
+        }
+        tracer_step(t);
+        if (t.done || ++steps > CONFIG_MAX_STEPS) {
+            gQ_lit[q] = aa_verdict(t.tr, q);
+            ++q;
+            tracing = false;
+        }
+    }
+    for (int e = 0; e < gEv_n; ++e) {
+        vec3 part = gEv_c1[e];
+        if (gEv_q1[e] < 0) {
+            if (gEv_q0[e] >= 0 && gQ_lit[gEv_q0[e]] < 0.5) part = gEv_c0[e];
+        } else {
+            part = vec3(0.0);
+            for (int q = gEv_q0[e]; q < gEv_q1[e]; ++q) part += shade_point(sf, gQ_pos[q], gQ_info[q], gQ_lit[q]).color;
+        }
+        acc += gEv_w[e] * part;
+    }
+    gEv_n = 0;
+    gQ_n = 0;
 }
 
 // The antialiased colour of the fragment; the AOVs are those of its largest contribution.
@@ -364,82 +440,154 @@ DetailHit detail_aa(SurfaceFrame sf, vec4 duv) {
     int n_regioned = 0;
     bool reached = false;     // the centre ray reached the base: what is left is the base surface
     vec3 end_pos = vec3(sf.uv, 0.0);
-    for (int it = 0; it < CONFIG_MAX_STEPS && remain > 1e-4; ++it) {
-        CellRay cr = walk_cell(w);
-        if (cr.left) break;
-        if (walk_below(cr)) {
-            // below everything: what is left met the base plane (on the cell's chord)
-            float tb = abs(cr.r.hB) > 1e-20 ? -cr.r.hA / cr.r.hB : cr.t_in;
-            reached = true;
-            end_pos = vec3(sf.uv + tb * sf.dir.xy, 0.0);
-            break;
-        }
-        vec4 c = cr.inside ? grid_cell(w.cell) : vec4(0.0);
-        if (walk_reaches(cr, c)) {
-            bool isolated = c.g >= 0.5 && (int(c.a) & CELL_ISOLATED) != 0;
-            int rec = int(c.r);
-            bool seen = false;
-            for (int q = 0; isolated && q < n_regioned; ++q) seen = seen || regioned[q] == rec;
-            if (c.g < 0.5 || seen) {
-                // an empty cell, or one whose element was resolved where it was first met: the rest of
-                // the footprint meets the base plane here, if the ray does
-                vec3 pos;
-                if (base_crossing(sf, cr, pos)) {
+#if VARIANT_SHADOWS
+    gEv_n = 0;
+    gQ_n = 0;
+#endif
+    // Two nested loops (as the point-sampling trace's): the inner one walks on, cheaply, to the next
+    // cell whose element has to be resolved (an empty or already resolved cell's base plane is tested on
+    // the way); the outer one resolves it. A SIMD group that masks branches (llvmpipe) runs a loop body
+    // for all its lanes until every lane is done: with one loop, every cell walked cost a resolution.
+    // The outermost loop flushes the contributions when the lists are full (once, normally; without
+    // shadows the colours are added in place and it runs once).
+    bool walking = true;
+    int it = 0;  // cells walked
+#if VARIANT_SHADOWS
+    for (int flush = 0; walking && flush <= CONFIG_MAX_STEPS; ++flush) {
+#else
+    {
+#endif
+        bool full = false;
+        while (it < CONFIG_MAX_STEPS && remain > 1e-4) {
+#if VARIANT_SHADOWS
+            // room for this cell's event and the base's
+            if (gEv_n + 2 > AA_EVENTS || gQ_n + CONFIG_AA_SAMPLES + 1 > AA_QUERIES) {
+                full = true;
+                break;
+            }
+#endif
+            CellRay cr;
+            vec4 c;
+            bool resolve = false;
+            bool isolated = false;
+            int rec = -1;
+            for (; it < CONFIG_MAX_STEPS; ++it) {
+                cr = walk_cell(w);
+                if (cr.left) break;
+                if (walk_below(cr)) {
+                    // below everything: what is left met the base plane (on the cell's chord)
+                    float tb = abs(cr.r.hB) > 1e-20 ? -cr.r.hA / cr.r.hB : cr.t_in;
                     reached = true;
-                    end_pos = pos;
+                    end_pos = vec3(sf.uv + tb * sf.dir.xy, 0.0);
                     break;
                 }
-            } else {
-                float got = -1.0;
-                if (isolated) {
-                    vec3 part = vec3(0.0);
-                    got = region_sample(sf, rec, cr, duv, part, pick);
-                    if (got >= 0.0) {
-                        acc += remain * part;
-                        remain *= max(1.0 - got, 0.0);
-                        if (n_regioned < AA_REGIONED) regioned[n_regioned++] = rec;
+                c = cr.inside ? grid_cell(w.cell) : vec4(0.0);
+                if (walk_reaches(cr, c)) {
+                    isolated = c.g >= 0.5 && (int(c.a) & CELL_ISOLATED) != 0;
+                    rec = int(c.r);
+                    bool seen = false;
+                    for (int q = 0; isolated && q < n_regioned; ++q) seen = seen || regioned[q] == rec;
+                    if (c.g >= 0.5 && !seen) {
+                        resolve = true;
+                        break;
+                    }
+                    // an empty cell, or one whose element was resolved where it was first met: the rest
+                    // of the footprint meets the base plane here, if the ray does
+                    vec3 pos;
+                    if (base_crossing(sf, cr, pos)) {
+                        reached = true;
+                        end_pos = pos;
+                        break;
                     }
                 }
-                if (got < 0.0) {
-                    // supersampling: the samples still to resolve, evaluated in this cell
-                    vec3 part = vec3(0.0);
-                    int hits = 0;
-                    float share = remain / float(max(n_active, 1));
-                    for (int k = 0; k < CONFIG_AA_SAMPLES; ++k) {
-                        if (done[k]) continue;
-                        vec2 o = u_aa_offsets[k];
-                        Ray rk = cr.r;
-                        rk.o += o.x * duv.xy + o.y * duv.zw;
-                        vec4 info;
-                        float th = cell_first_hit(c, rk, cr.t_in, cr.t_out, sf.dir, false, last_sub[k], info);
-                        if (th >= BIG) continue;
-                        vec3 pos = vec3(rk.o + th * rk.d, rk.hA + rk.hB * th);
-                        DetailHit s = shade_point(sf, pos, info, shadow_lit(sf, pos, info));
-                        part += s.color;
-                        done[k] = true;
-                        ++hits;
-                        pick_offer(pick, share, pos, info);
-                    }
-                    if (hits > 0) {
-                        acc += share * part;
-                        remain *= float(n_active - hits) / float(n_active);
-                        n_active -= hits;
-                    }
+                if (!cr.inside) break;
+                walk_next(w, cr);
+            }
+            if (!resolve) break;
+            float got = -1.0;
+            if (isolated) {
+                vec3 part = vec3(0.0);
+                vec3 part0 = vec3(0.0);
+                vec4 ext;
+                got = region_sample(sf, rec, cr, duv, part, part0, pick, ext);
+                if (got >= 0.0) {
+#if VARIANT_SHADOWS
+                    gEv_w[gEv_n] = remain;
+                    gEv_c1[gEv_n] = part;
+                    gEv_c0[gEv_n] = part0;
+                    gEv_q0[gEv_n] = ext.w >= 0.0 ? gQ_n : -1;
+                    gEv_q1[gEv_n] = -1;
+                    ++gEv_n;
+                    if (ext.w >= 0.0) aa_query(ext.xyz, vec4(0.0, 0.0, 0.0, float(rec)), ext.w);
+#else
+                    acc += remain * part;  // (no shadows: nothing to trace, added in place)
+#endif
+                    remain *= max(1.0 - got, 0.0);
+                    if (n_regioned < AA_REGIONED) regioned[n_regioned++] = rec;
                 }
             }
+            if (got < 0.0) {
+                // supersampling: the samples still to resolve, evaluated in this cell
+                int hits = 0;
+                int q0 = gQ_n;
+                vec3 part = vec3(0.0);
+                float share = remain / float(max(n_active, 1));
+                for (int k = 0; k < CONFIG_AA_SAMPLES; ++k) {
+                    if (done[k]) continue;
+                    vec2 o = u_aa_offsets[k];
+                    Ray rk = cr.r;
+                    rk.o += o.x * duv.xy + o.y * duv.zw;
+                    vec4 info;
+                    float th = cell_first_hit(c, rk, cr.t_in, cr.t_out, sf.dir, false, last_sub[k], info);
+                    if (th >= BIG) continue;
+                    vec3 pos = vec3(rk.o + th * rk.d, rk.hA + rk.hB * th);
+#if VARIANT_SHADOWS
+                    aa_query(pos, info, -1.0);
+#else
+                    part += shade_point(sf, pos, info, 1.0).color;
+#endif
+                    done[k] = true;
+                    ++hits;
+                    pick_offer(pick, share, pos, info);
+                }
+                if (hits > 0) {
+#if VARIANT_SHADOWS
+                    gEv_w[gEv_n] = share;
+                    gEv_q0[gEv_n] = q0;
+                    gEv_q1[gEv_n] = gQ_n;
+                    ++gEv_n;
+#else
+                    acc += share * part;
+#endif
+                    remain *= float(n_active - hits) / float(n_active);
+                    n_active -= hits;
+                }
+            }
+            walk_next(w, cr);  // (a cell with elements is inside the grid)
+            ++it;
         }
-        if (!cr.inside) break;
-        walk_next(w, cr);
+        walking = full;
+        if (!walking && reached && remain > 1e-4) {
+            // the base surface takes what is left
+            vec4 base = vec4(0.0, 0.0, 1.0, -1.0);
+#if VARIANT_SHADOWS
+            gEv_w[gEv_n] = remain;
+            gEv_q0[gEv_n] = gQ_n;
+            gEv_q1[gEv_n] = gQ_n + 1;
+            ++gEv_n;
+            aa_query(end_pos, base, -1.0);
+#else
+            acc += remain * shade_point(sf, end_pos, base, 1.0).color;
+#endif
+            pick_offer(pick, remain, end_pos, base);
+            remain = 0.0;
+        }
+#if VARIANT_SHADOWS
+        aa_flush(sf, acc);
+#endif
     }
     DetailHit hit;
     hit.discard_fragment = false;
-    if (reached && remain > 1e-4) {
-        vec4 base = vec4(0.0, 0.0, 1.0, -1.0);
-        DetailHit b = shade_point(sf, end_pos, base, shadow_lit(sf, end_pos, base));
-        acc += remain * b.color;
-        pick_offer(pick, remain, end_pos, base);
-        remain = 0.0;
-    }
     if (pick.w < 0.0) {
         hit.discard_fragment = true;  // curved mesh: the ray left the surface before meeting anything
         return hit;
