@@ -100,10 +100,13 @@ def view(
     server = SiteServer(site.files, port)  # binds now: a port in use fails before anything is served
     write_report(report, {**data, "export": None, "url": server.url, "port": server.port})
     out.print(table)
-    out.print(f"serving {server.url}  (Ctrl-C stops)")
-    previous = signal.signal(signal.SIGTERM, _interrupt)
+    # Ctrl-C and SIGTERM stop the server from here on, and only from here on is the URL known to anyone: a
+    # signal sent the moment it is printed still stops it cleanly (SIGINT's handler set explicitly, as
+    # Python leaves it ignored where the parent ignored it)
+    previous = {sig: signal.signal(sig, _interrupt) for sig in (signal.SIGINT, signal.SIGTERM)}
     t0 = time.perf_counter()
     try:
+        out.print(f"serving {server.url}  (Ctrl-C stops)")
         if open_browser:
             webbrowser.open(server.url)
         server.serve_forever()
@@ -111,7 +114,8 @@ def view(
         pass
     finally:
         server.close()
-        signal.signal(signal.SIGTERM, previous)
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
     console.print(f"stopped after {time.perf_counter() - t0:.0f} s")
 
 
