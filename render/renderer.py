@@ -276,11 +276,20 @@ class Renderer(ProgramOwner):
         """One draw of the mesh into ``fbo``; with MSAA, then the coverage passes and the resolve."""
         self.shaded_fbo.use()
         self.ctx.enable(moderngl.DEPTH_TEST)
-        self.ctx.disable(moderngl.CULL_FACE)
         self.shaded_fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
         for k, tex in enumerate(self._textures):
             tex.use(location=k)
-        self.vao.render(moderngl.TRIANGLES)
+        # Front faces first, then back faces (both drawn: open meshes show their inside). A back face
+        # hidden behind a front face already drawn then fails the depth test before it is shaded (with a
+        # discard in the shader, llvmpipe still tests depth early and writes it late): on a closed mesh seen
+        # from outside the hidden half cost 3-4x the visible half. Same pixels: the nearest fragment the
+        # shader keeps wins in any order (only an exact depth tie between two triangles could differ).
+        self.ctx.enable(moderngl.CULL_FACE)
+        for culled in ("back", "front"):
+            self.ctx.cull_face = culled
+            self.vao.render(moderngl.TRIANGLES)
+        self.ctx.cull_face = "back"
+        self.ctx.disable(moderngl.CULL_FACE)
         if self.msaa:
             for target in (self.coverage_fbo, self.centre_fbo):
                 target.use()
