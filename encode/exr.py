@@ -35,12 +35,12 @@ class Encoded:
 
     @property
     def far_nbytes(self) -> int:
-        """Bytes of the far pyramid on the GPU: every level, two RGBA half-float textures."""
+        """Bytes of the far pyramid on the GPU: every level, two RGBA8 textures (``prefilter.gpu_nbytes``)."""
         if self.far is None:
             return 0
-        from .prefilter import level_sizes
+        from .prefilter import gpu_nbytes
 
-        return sum(w * h * 8 * 2 for w, h in level_sizes(self.far.shape[1], self.far.shape[0]))
+        return gpu_nbytes(self.far.shape[1], self.far.shape[0])
 
     @property
     def nbytes(self) -> int:

@@ -20,12 +20,15 @@ filtering then interpolate):
                    each facet by its area as seen from a view direction (``docs/geometry.md``)
 ====  ==========  ===================================================================================
 
-Level 0 has ``ceil(nu / 2) × ceil(nv / 2)`` texels (each about 2×2 grid cells); level ``k + 1`` has
+Level 0 has about ``nu / √2 × nv / √2`` texels (:func:`base_size`; each about √2 × √2 grid cells); level ``k + 1`` has
 ``max(1, n_k // 2)`` along each axis, as an OpenGL mipmap chain. Only level 0 is stored (the EXR's
-``far`` part); :func:`levels` builds the rest on load.
+``far`` part, half floats); :func:`levels` builds the rest on load and :func:`gpu_levels` gives what the
+renderer uploads: every level as 8-bit unsigned normalized channels, ``(value - GPU_OFFSET) / GPU_SCALE``
+(affine, so the GPU's filtering of the stored bytes is still the mean of the values), 8 bytes a texel:
+with √2 cells a texel the whole chain takes at most a third of the grid texture's bytes (16 a cell).
 
 >>> far, info = build_far(elements, 42, 42)            # doctest: +SKIP
->>> chain = levels(far)                               # [(21, 21, 8), (10, 10, 8), ..., (1, 1, 8)]
+>>> chain = levels(far)                               # [(28, 28, 8), (14, 14, 8), ..., (1, 1, 8)]
 >>> brute = brute_force_level(elements, far.shape[:2], 2)   # level 2 sampled directly, for the tests
 """
 
@@ -40,8 +43,18 @@ from .paths import Scene
 from .solid import Solid
 
 CHANNELS = ("share.1", "share.2", "shadow45", "n.h", "n.u", "n.v", "m2.u", "m2.v")
-#: samples per level-0 texel along each axis (4 per grid cell); shadows use every other one
+#: grid cells per level-0 texel along each axis. Finer texels are what the far colour's accuracy needs most
+#: (docs/geometry.md "Far views": at 2 cells a texel the pyramid's own filter was the largest error term);
+#: √2 is as fine as the memory target allows with 8-bit channels: (1 / 2) · 8 bytes · 4/3 (the mip chain)
+#: = 16/3 bytes a cell, a third of the grid texture's 16.
+CELLS_PER_TEXEL = math.sqrt(2.0)
+#: samples per level-0 texel along each axis (about 5.7 per grid cell); shadows use every other one
 SAMPLES_PER_TEXEL = 8
+#: the mean of n_u^2 / n_h (and n_v^2 / n_h) the GPU's 8 bits hold: a texel all of walls 75° steep
+M2_MAX = 4.0
+#: the GPU's 8-bit channels hold (value - GPU_OFFSET) / GPU_SCALE, clamped to [0, 1]
+GPU_OFFSET = np.array([0.0, 0.0, 0.0, 0.0, -1.0, -1.0, 0.0, 0.0])
+GPU_SCALE = np.array([1.0, 1.0, 1.0, 1.0, 2.0, 2.0, M2_MAX, M2_MAX])
 #: azimuths and ray steps of the 45° shadow rays
 SHADOW_AZIMUTHS = 4
 SHADOW_STEPS = 6
@@ -52,8 +65,15 @@ MAX_ELEMENTS = 4000
 
 
 def base_size(nu: int, nv: int) -> tuple[int, int]:
-    """Level 0's ``(width, height)`` in texels for a ``nu × nv`` grid."""
-    return max(1, math.ceil(nu / 2)), max(1, math.ceil(nv / 2))
+    """Level 0's ``(width, height)`` in texels for a ``nu × nv`` grid: ``n / CELLS_PER_TEXEL`` rounded down to a
+    multiple of 4 (of 2 below 8 texels), so that the first two reductions halve texels exactly (an odd size
+    would spread each split texel's content over both halves; 29 → 14 missed the brute force by 0.035)."""
+    def side(n: int) -> int:
+        t = max(1, math.floor(n / CELLS_PER_TEXEL + 1e-9))
+        step = 4 if t >= 8 else 2 if t >= 2 else 1
+        return t - t % step
+
+    return side(nu), side(nv)
 
 
 def level_sizes(width: int, height: int) -> list[tuple[int, int]]:
@@ -259,6 +279,27 @@ def levels(level0: np.ndarray) -> list[np.ndarray]:
     while out[-1].shape[:2] != (1, 1):
         out.append(reduce_level(out[-1]))
     return out
+
+
+def to_gpu(level: np.ndarray) -> np.ndarray:
+    """``level`` (h, w, 8) as the GPU stores it: uint8, ``(value - GPU_OFFSET) / GPU_SCALE`` rounded."""
+    q = (np.asarray(level, dtype=np.float64) - GPU_OFFSET) / GPU_SCALE
+    return np.round(np.clip(q, 0.0, 1.0) * 255.0).astype(np.uint8)
+
+
+def from_gpu(stored: np.ndarray) -> np.ndarray:
+    """The values (float32) that the stored bytes of :func:`to_gpu` stand for (what the shader decodes)."""
+    return (GPU_OFFSET + GPU_SCALE * (np.asarray(stored, dtype=np.float64) / 255.0)).astype(np.float32)
+
+
+def gpu_levels(level0: np.ndarray) -> list[np.ndarray]:
+    """What the renderer uploads: every level of :func:`levels` (reduced in float, then stored) as uint8."""
+    return [to_gpu(level) for level in levels(level0)]
+
+
+def gpu_nbytes(width: int, height: int) -> int:
+    """GPU bytes of the pyramid whose level 0 is ``width × height``: every level, 8 bytes a texel."""
+    return sum(w * h * len(CHANNELS) for w, h in level_sizes(width, height))
 
 
 def brute_force_level(scene: Scene, els: Elements, meta: dict, base: tuple[int, int], level: int,

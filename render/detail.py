@@ -52,13 +52,12 @@ class Detail:
 
     @property
     def far_nbytes(self) -> int:
-        """GPU bytes of the far-view pyramid as uploaded (two RGBA half-float textures, whole mip chain); 0
-        without one."""
+        """GPU bytes of the far-view pyramid as uploaded (two RGBA8 textures, whole mip chain); 0 without one."""
         if self.far is None:
             return 0
-        from path_detail.encode.prefilter import levels
+        from path_detail.encode.prefilter import gpu_nbytes
 
-        return sum(int(level.shape[0] * level.shape[1]) * 8 * 2 for level in levels(self.far))
+        return gpu_nbytes(self.far.shape[1], self.far.shape[0])
 
     def ensure_far(self) -> bool:
         """Give the detail its far-view pyramid where it can have one, on demand (``--aa`` asks): a detail
@@ -106,8 +105,8 @@ class Detail:
 
     def upload(self, ctx: moderngl.Context, program: moderngl.Program) -> list[moderngl.Texture]:
         """Create the two float textures (nearest, texelFetch) and bind the samplers to units 0 and 1; for a
-        program that reads the far pyramid (``VARIANT_FAR``), also its two mipmapped RGBA half-float
-        textures (every level of ``encode.prefilter.levels``; trilinear) on units 2 and 3."""
+        program that reads the far pyramid (``VARIANT_FAR``), also its two mipmapped RGBA8 textures (every
+        level of ``encode.prefilter.gpu_levels``; trilinear; the shader decodes them) on units 2 and 3."""
         m, n = self.grid.shape[:2]
         h, w = self.data.shape[:2]
         grid = ctx.texture((n, m), 4, np.ascontiguousarray(self.grid, dtype=np.float32).tobytes(), dtype="f4")
@@ -124,17 +123,16 @@ class Detail:
         return [grid, data, *self._upload_far(ctx, program)]
 
     def _upload_far(self, ctx: moderngl.Context, program: moderngl.Program) -> list[moderngl.Texture]:
-        from path_detail.encode.prefilter import levels
+        from path_detail.encode.prefilter import gpu_levels
 
-        chain = levels(self.far)
+        chain = gpu_levels(self.far)
         h, w = chain[0].shape[:2]
         out = []
         for half, unit in ((slice(0, 4), 2), (slice(4, 8), 3)):
-            tex = ctx.texture((w, h), 4, np.ascontiguousarray(chain[0][..., half], dtype=np.float16).tobytes(),
-                              dtype="f2")
+            tex = ctx.texture((w, h), 4, np.ascontiguousarray(chain[0][..., half]).tobytes(), dtype="f1")
             tex.build_mipmaps()  # allocates the chain; each level is then the box reduction's own
             for k, level in enumerate(chain[1:], start=1):
-                tex.write(np.ascontiguousarray(level[..., half], dtype=np.float16).tobytes(), level=k)
+                tex.write(np.ascontiguousarray(level[..., half]).tobytes(), level=k)
             tex.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
             tex.anisotropy = 1.0  # the shader takes its own taps along the footprint (llvmpipe's
             # anisotropic filtering keeps to level 0 under textureGrad)
@@ -157,6 +155,11 @@ class Detail:
         if self.far is not None:
             pal = [int(x) for x in str(self.meta.get("far_materials", "0,0")).split(",")][:2]
             setter("u_far_materials", tuple(materials + 2 * k for k in (pal + pal[:1] + [0, 0])[:2]))
+            from path_detail.encode.prefilter import GPU_OFFSET, GPU_SCALE
+
+            for k in (0, 1):  # the 8-bit channels' decoding: value = offset + scale * stored
+                setter(f"u_far_offset{k}", tuple(float(x) for x in GPU_OFFSET[4 * k:4 * k + 4]))
+                setter(f"u_far_scale{k}", tuple(float(x) for x in GPU_SCALE[4 * k:4 * k + 4]))
 
 
 def variant_defines(

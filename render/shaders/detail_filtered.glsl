@@ -4,21 +4,30 @@
 // means over its area of the top surface seen straight down: the shares of the two palette materials'
 // features, their unit normals and the second moments n_u^2 / n_h, n_v^2 / n_h (premultiplied by the
 // feature indicator), and the share in a cast shadow under a 45° light. The
-// levels are box reductions of one another, so the GPU's trilinear, anisotropic filtering over the
-// footprint (textureGrad with the UV derivatives) is the mean over the footprint.
-// Blended in by footprint size: none below FAR_BLEND_START cells, all above FAR_BLEND_END (smoothstep).
+// levels are box reductions of one another, stored as 8-bit channels by an affine map (u_far_offset,
+// u_far_scale), so the GPU's trilinear filtering over the footprint (textureGrad with the UV
+// derivatives, taps along its longer side) decoded is the mean over the footprint.
+// Blended in by footprint size (far_weight): none below FAR_BLEND_START cells.
 // Included by detail_aa.glsl when VARIANT_FAR.
 
 uniform sampler2D u_far0;        // (share.1, share.2, shadow45, n.h)
 uniform sampler2D u_far1;        // (n.u, n.v, m2.u, m2.v)
 uniform ivec2 u_far_materials;   // material texels of the two palette materials
+uniform vec4 u_far_offset0;      // the 8-bit channels hold (value - offset) / scale (encode/prefilter.py)
+uniform vec4 u_far_scale0;
+uniform vec4 u_far_offset1;
+uniform vec4 u_far_scale1;
 
-// Level 0's texels are 2x2 cells: below ~2.5 cells the pyramid's own filter (the texel's box and the
-// bilinear tent, ~3 cells wide) is wider than the footprint and erases detail the reference still shows,
-// so the exact region sampling stays; from 5 cells on the pyramid alone is closer (bricks, 128², sRGB
-// RMSE against 64 spp; docs/geometry.md "Far views" gives the figures).
-const float FAR_BLEND_START = 2.5;  // footprint (its longer side, in cells) where the pyramid starts
-const float FAR_BLEND_END = 5.0;    // ... and where it is all there is
+// The blend (docs/geometry.md "Far views"). Between 1 and a few cells a pixel the exact region sampling
+// misses what lies beside the centre ray and the pyramid (level 0: sqrt 2 cells a texel) blurs and
+// models: their errors are of different kinds, so a mix is closer than either (bricks, 128², sRGB RMSE
+// against 64 spp). The weight rises from FAR_BLEND_START to FAR_MIX cells, holds FAR_MIX_WEIGHT (the
+// exact colour keeps the rest) and reaches 1 at FAR_BLEND_END, from where the pyramid alone shades and
+// the walk is skipped. Continuous in the footprint, so a zoom does not pop.
+const float FAR_BLEND_START = 1.5;  // footprint (its longer side, in cells) where the pyramid starts
+const float FAR_MIX = 3.0;          // ... where it has FAR_MIX_WEIGHT
+const float FAR_MIX_WEIGHT = 0.75;
+const float FAR_BLEND_END = 8.0;    // ... and where it is all there is
 // The share of the first-order view weighting 1 + (n_uv / n_h) . q applied: 1 would be the full
 // projected-area weighting, which ignores what walls hide of one another. Fitted on the bricks at
 // 35° elevation (interior mean colour within 0.002 of 64 spp's at D 16; 0.5 left it 0.004 dark).
@@ -30,7 +39,8 @@ const int FAR_MAX_TAPS = 8;             // most taps along the footprint's longe
 float far_weight(vec4 duv) {
     vec2 g = vec2(u_grid_size);
     float cells = max(length(duv.xy * g), length(duv.zw * g));
-    return smoothstep(FAR_BLEND_START, FAR_BLEND_END, cells);
+    return smoothstep(FAR_BLEND_START, FAR_MIX, cells)
+         * mix(FAR_MIX_WEIGHT, 1.0, smoothstep(FAR_MIX, FAR_BLEND_END, cells));
 }
 
 // The footprint's mean colour from the pyramid; the AOVs: the base plane where the centre ray meets it,
@@ -51,8 +61,8 @@ DetailHit detail_far(SurfaceFrame sf, vec4 duv) {
         A += textureGrad(u_far0, uv, gmaj, gmin);
         B += textureGrad(u_far1, uv, gmaj, gmin);
     }
-    A /= float(taps);
-    B /= float(taps);
+    A = u_far_offset0 + u_far_scale0 * (A / float(taps));
+    B = u_far_offset1 + u_far_scale1 * (B / float(taps));
     float af = clamp(A.x + A.y, 0.0, 1.0);
     float ab = 1.0 - af;
     // the shares in shadow: the 45° share scaled by the light's cotangent (a groove wall's shadow is

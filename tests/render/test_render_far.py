@@ -99,9 +99,10 @@ def test_pixels_below_the_blend_start_are_the_exact_aa(ctx):
     mesh = load_mesh(SAMPLES / "plane.obj")
     detail = load_detail(SAMPLES / "bricks.paths.json")
     assert detail.ensure_far()
-    cam = orbit_camera(mesh.centre, mesh.radius, (30.0, 35.0, 1.0), 35.0, (48, 48))  # footprints < 1 cell
-    a = Renderer(mesh, (48, 48), detail, RenderOptions(aa=True), ctx=ctx)
-    b = Renderer(mesh, (48, 48), dataclasses.replace(detail, far=None), RenderOptions(aa=True), ctx=ctx)
+    # footprints of at most 0.6 cells (measured; the blend starts at 1.5)
+    cam = orbit_camera(mesh.centre, mesh.radius, (30.0, 60.0, 1.0), 35.0, (64, 64))
+    a = Renderer(mesh, (64, 64), detail, RenderOptions(aa=True), ctx=ctx)
+    b = Renderer(mesh, (64, 64), dataclasses.replace(detail, far=None), RenderOptions(aa=True), ctx=ctx)
     assert a.defines["VARIANT_FAR"] == 1 and "VARIANT_FAR" not in b.defines
     np.testing.assert_array_equal(a.render(cam, LIGHT).color, b.render(cam, LIGHT).color)
     a.release()
