@@ -153,6 +153,14 @@ void pick_offer(inout Pick p, float w, vec3 pos, vec4 info) {
     if (w > p.w) { p.w = w; p.pos = pos; p.info = info; }
 }
 
+// Whether an end of element e (frame f at the centre ray's base crossing) is within the footprint's
+// reach: the rays' travel down to the deepest point plus the footprint along T.
+bool end_within_reach(Element e, Frame f, Ray r, vec4 duv) {
+    float reach = 0.5 * (abs(dot(duv.xy, f.T)) + abs(dot(duv.zw, f.T)))
+                + length(r.d) * max((u_h_min - r.hA) / r.hB, 0.0);
+    return min(distance(f.c, e.p0), distance(f.c, e.p2)) <= reach;
+}
+
 // Region sampling (section 5.7) of the isolated element at texel rec, for the part of the footprint the
 // centre ray's cell can resolve. Adds the weighted colours to acc (acc0: the same where another feature
 // shadows the footprint's centre) and returns the share of the footprint resolved; -1 when region
@@ -185,12 +193,7 @@ float region_sample(SurfaceFrame sf, int rec, CellRay cr, vec4 duv, inout vec3 a
 #endif
     for (int pass = 0; pass < passes; ++pass) {
         f = element_frame(e, xref);
-        if (pass == 0) {
-            // an end within reach: the rays' travel down to the deepest point plus the footprint along T
-            float reach = 0.5 * (abs(dot(duv.xy, f.T)) + abs(dot(duv.zw, f.T)))
-                        + length(r.d) * max((u_h_min - r.hA) / r.hB, 0.0);
-            if (min(distance(f.c, e.p0), distance(f.c, e.p2)) <= reach) return -1.0;
-        }
+        if (pass == 0 && end_within_reach(e, f, r, duv)) return -1.0;
         sigma = perturbation_scale(e.perturbation, f.s);
         N2 = vec2(-f.T.y, f.T.x);
         d0 = dot(r.o - f.c, N2);
@@ -317,6 +320,65 @@ float region_sample(SurfaceFrame sf, int rec, CellRay cr, vec4 duv, inout vec3 a
         pick_offer(pick, share, pos, vec4(nt, w >= 0 ? float(rec) : -1.0));
     }
     return resolved;
+}
+
+// A cell of several elements (or relations) can still hold a single feature for this footprint: the
+// record of its one (non-cap) element whose profile box the footprint's rays can reach over the centre
+// ray's range in the cell, -1 when none can (the footprint meets the base plane here, if anything), -2
+// when several can (the cell is supersampled). The box test is profile_reaches' with the box widened
+// by the footprint's half extent across the element, the frame taken where region sampling takes it;
+// a quadratic's by half a cell more (its frame moves along the ray), and a perturbed element, whose
+// width changes along it, always counts as reaching.
+int footprint_single(SurfaceFrame sf, vec4 c, CellRay cr, vec4 duv) {
+    Ray r = cr.r;
+    if (r.hB > -1e-9) return -2;  // a rising chord (curved mesh): region sampling would refuse it
+    float t_base = -r.hA / r.hB;
+    vec2 xref = r.o + clamp(t_base, cr.t_in, min(cr.t_out, 0.5 * BIG)) * r.d;
+    float half_cell = 0.5 / float(min(u_grid_size.x, u_grid_size.y));
+    int count = min(int(c.g), CONFIG_MAX_LIST);
+    int k = int(c.r);
+    int one = -1;
+    int n = 0;
+    for (int i = 0; i < count && n < 2; ++i) {
+        Element e = load_element(k);
+        if (!e.cap) {
+            bool reach = e.perturbation >= 0;
+            Frame f = element_frame(e, xref);
+            if (!reach) {
+                vec2 N2 = vec2(-f.T.y, f.T.x);
+                float wide = 0.5 * (abs(dot(duv.xy, N2)) + abs(dot(duv.zw, N2))) + (e.quad ? half_cell : 0.0);
+                // the footprint's rays, in the profile plane, are the centre ray's moved by up to `wide`
+                // across: the box widened by as much on both sides, tested against the centre ray
+                float sigma = perturbation_scale(e.perturbation, f.s);
+                reach = profile_reaches_widened(e, f, sigma, r, vec2(cr.t_in, cr.t_out), wide);
+#if VARIANT_SHADOWS
+                // nor may it shadow the footprint: the light rays from the centre ray's part in the cell,
+                // seen along the light in the profile plane (u = x - dl h / hl, region_sample's map),
+                // against its box's
+                if (!reach && sf.lt.z > 0.0) {
+                    float dl = dot(sf.lt.xy, N2) / sf.lt.z;
+                    vec4 box = sigma * profile_box(e.profile);
+                    vec2 ub = vec2(min(box.x - dl * box.z, box.x - dl * box.w), 0.0);
+                    ub.y = max(box.y - dl * box.z, box.y - dl * box.w);
+                    ub.x = min(ub.x, min(box.y - dl * box.z, box.y - dl * box.w));
+                    ub.y = max(ub.y, max(box.x - dl * box.z, box.x - dl * box.w));
+                    float d_in = dot(r.o + cr.t_in * r.d - f.c, N2);
+                    float d_out = dot(r.o + cr.t_out * r.d - f.c, N2);
+                    float u_in = d_in - dl * (r.hA + r.hB * cr.t_in);
+                    float u_out = d_out - dl * (r.hA + r.hB * cr.t_out);
+                    reach = max(u_in, u_out) + wide + 1e-5 >= ub.x && min(u_in, u_out) - wide - 1e-5 <= ub.y;
+                }
+#endif
+            }
+            if (reach) {
+                // (region sampling would refuse an element with an end within reach)
+                one = n == 0 && !end_within_reach(e, f, r, duv) ? k : -2;
+                ++n;
+            }
+        }
+        k += e.quad ? 3 : 2;
+    }
+    return one;
 }
 
 // Whether the centre ray crosses the base plane h = 0 within the cell, and where (pos).
@@ -504,6 +566,28 @@ DetailHit detail_aa(SurfaceFrame sf, vec4 duv) {
                 walk_next(w, cr);
             }
             if (!resolve) break;
+            if (!isolated) {
+                // a cell of several elements may hold one feature for this footprint: region-sampled
+                // as an isolated cell; none: the base plane, as an empty cell
+                int one = footprint_single(sf, c, cr, duv);
+                if (one != -2) {
+                    bool seen = one == -1;
+                    for (int q = 0; q < n_regioned; ++q) seen = seen || regioned[q] == one;
+                    if (seen) {
+                        vec3 pos;
+                        if (base_crossing(sf, cr, pos)) {
+                            reached = true;
+                            end_pos = pos;
+                            break;
+                        }
+                        walk_next(w, cr);
+                        ++it;
+                        continue;
+                    }
+                    isolated = true;
+                    rec = one;
+                }
+            }
             float got = -1.0;
             if (isolated) {
                 vec3 part = vec3(0.0);

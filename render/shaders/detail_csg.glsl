@@ -64,12 +64,13 @@ void clip_interval(inout vec2 iv, inout vec4 i0, inout vec4 i1, vec2 range, vec4
 // only those reaching into the range (subtractions from 8 T_EPS before it). So: the line's part in the
 // box against the range, with margins (1e-5 texture units, in the box and in t) far above the rounding
 // of either computation. An element that fails has nothing to push.
-bool profile_reaches(Element e, Frame f, float sigma, Ray r, vec2 range) {
+// (profile_reaches_widened: the box widened across by `widen` more, for rays moved across by up to it)
+bool profile_reaches_widened(Element e, Frame f, float sigma, Ray r, vec2 range, float widen) {
     if (sigma <= 1e-9) return false;  // as element_intervals: nothing
     const float M = 1e-5;
     vec4 box = profile_box(e.profile);
     vec2 N2 = vec2(-f.T.y, f.T.x);
-    vec2 bx = sigma * box.xy + vec2(-M, M);
+    vec2 bx = sigma * box.xy + vec2(-M - widen, M + widen);
     vec2 bh = sigma * box.zw + vec2(-M, M);
 #if HAS_PROTRUSION
     if (u_h_top > 0.0 && (int(data_texel(e.profile).y) & 8) != 0) bh.y = BIG;  // the wedge over the mouth
@@ -78,6 +79,10 @@ bool profile_reaches(Element e, Frame f, float sigma, Ray r, vec2 range) {
     t = slab_clip(t, dot(r.o - f.c, N2), dot(r.d, N2), bx);
     t = slab_clip(t, r.hA, r.hB, bh);
     return t.x <= t.y;
+}
+
+bool profile_reaches(Element e, Frame f, float sigma, Ray r, vec2 range) {
+    return profile_reaches_widened(e, f, sigma, r, range, 0.0);
 }
 
 // All ray / profile intervals of element e (record at texel rec) in slot `slot`, in the frame f, with
