@@ -28,12 +28,8 @@ const float FAR_BLEND_START = 1.5;  // footprint (its longer side, in cells) whe
 const float FAR_MIX = 3.0;          // ... where it has FAR_MIX_WEIGHT
 const float FAR_MIX_WEIGHT = 0.75;
 const float FAR_BLEND_END = 8.0;    // ... and where it is all there is
-// The share of the first-order view weighting 1 + (n_uv / n_h) . q applied: 1 would be the full
-// projected-area weighting, which ignores what walls hide of one another. Fitted on the bricks at
-// 35° elevation (interior mean colour within 0.002 of 64 spp's at D 16; 0.5 left it 0.004 dark).
-const float FAR_VIEW_WEIGHT = 0.7;
-const float FAR_GRADIENT_SCALE = 0.5;  // each tap's filter width over its share of the footprint
-const int FAR_MAX_TAPS = 8;             // most taps along the footprint's longer side
+const int FAR_TAPS_MINOR = 2;   // taps across the footprint's shorter side
+const int FAR_MAX_TAPS = 8;     // most taps along its longer side
 
 // The pyramid's weight for a footprint duv = (dFdx(uv), dFdy(uv)).
 float far_weight(vec4 duv) {
@@ -43,26 +39,113 @@ float far_weight(vec4 duv) {
          * mix(FAR_MIX_WEIGHT, 1.0, smoothstep(FAR_MIX, FAR_BLEND_END, cells));
 }
 
+// The features' colour per unit of their share, from facets the moments imply (docs/geometry.md "Far
+// views"): walls of one slope tan(alpha) across the u and v axes and a floor, recovered from the means per
+// unit feature share m (n.u, n.v, n.h) and mom (n_u^2 / n_h, n_v^2 / n_h): with a_w walls and 1 - a_w
+// floor, 1 - m.h = a_w (1 - cos alpha) and mom.u + mom.v = a_w sin^2(alpha) / cos(alpha); each axis takes
+// mom's share of the walls, split between its two faces by the mean normal's component (m.u, m.v). Each
+// facet is seen with the weight 1 + (n_uv / n_h) . q (its area along the view over its area from above,
+// q = v_uv / v_h); a wall turned away from the view (weight < 0) is not seen and hides that much of
+// what lies in front of it, the floor first, then the facing wall. The features' shadowed
+// share (sh, of the feature share) falls on the floor first, less the part the view does not see (the same
+// wall hides and shadows where the view and the light are on one side of it), then on the walls. Each facet
+// is shaded with its own normal (its own highlight and clamped diffuse). Returns false where the moments
+// imply no walls: the caller shades the mean normal.
+bool far_facets(SurfaceFrame sf, Material mat, vec3 m, vec2 mom, float sh, out vec3 color) {
+    color = vec3(0.0);
+    float mt = mom.x + mom.y;
+    float flat_part = 1.0 - m.z;
+    if (mt < 1e-4 || flat_part < 1e-4) return false;
+    float c = clamp(flat_part / max(mt - flat_part, 1e-4), 0.05, 0.999);  // the ratio is (1 + c) / c
+    float aw = min(flat_part / (1.0 - c), 1.0);
+    float sa = sqrt(1.0 - c * c);
+    float ta = sa / c;
+    vec2 q = sf.dir.xy / min(sf.dir.z, -1e-6);
+    vec2 p = sf.lt.xy / max(sf.lt.z, 1e-6);
+    float a_floor = 1.0 - aw;
+    // facets: 0 the floor; 1 + 2k + j the wall of axis k facing +e_k (j = 0) or -e_k (j = 1)
+    float share[5];
+    float weight[5];
+    vec3 normal[5];
+    share[0] = a_floor;
+    weight[0] = 1.0;
+    normal[0] = vec3(0.0, 0.0, 1.0);
+    float hidden_floor = 0.0;
+    float hidden_lit_side = 0.0;  // hidden floor on the side the light also shadows
+    for (int k = 0; k < 2; ++k) {
+        vec3 e = k == 0 ? vec3(1.0, 0.0, 0.0) : vec3(0.0, 1.0, 0.0);
+        float qa = k == 0 ? q.x : q.y;
+        float pa = k == 0 ? p.x : p.y;
+        float both = aw * (k == 0 ? mom.x : mom.y) / mt;
+        float skew = 0.5 * (k == 0 ? m.x : m.y) / sa;
+        for (int j = 0; j < 2; ++j) {
+            float sg = j == 0 ? 1.0 : -1.0;
+            int f = 1 + 2 * k + j;
+            share[f] = max(0.5 * both + sg * skew, 0.0);
+            normal[f] = sg * sa * e + vec3(0.0, 0.0, c);
+            weight[f] = 1.0 + sg * ta * qa;
+        }
+        // the wall turned away from the view hides what lies in front of it
+        int away = qa >= 0.0 ? 2 + 2 * k : 1 + 2 * k;
+        int facing = qa >= 0.0 ? 1 + 2 * k : 2 + 2 * k;
+        float hide = share[away] * max(-weight[away], 0.0);
+        float from_floor = min(hide, a_floor);
+        hidden_floor += from_floor;
+        weight[facing] -= (hide - from_floor) / max(share[facing], 1e-6);
+        // and that wall shadows the floor in front of it too when the light is on the viewer's side
+        float casts = share[away] * max(ta * abs(pa) - 1.0, 0.0);
+        if ((pa >= 0.0) == (qa >= 0.0)) hidden_lit_side += min(from_floor, casts);
+    }
+    weight[0] = 1.0 - hidden_floor / max(a_floor, 1e-6);
+    float total = 0.0;
+    for (int f = 0; f < 5; ++f) {
+        weight[f] = share[f] * max(weight[f], 0.0);
+        total += weight[f];
+    }
+    if (total < 1e-6) return false;
+    // the shadowed share: what of it the view sees, on the visible floor first, then on the walls
+    float shade = max(sh - min(hidden_lit_side, sh), 0.0);
+    float on_floor = min(shade, weight[0]);
+    float on_walls = (total - weight[0]) > 1e-6 ? (shade - on_floor) / (total - weight[0]) : 0.0;
+    for (int f = 0; f < 5; ++f) {
+        if (weight[f] <= 0.0) continue;
+        float lit = f == 0 ? 1.0 - on_floor / weight[0] : 1.0 - on_walls;
+        color += weight[f] * blinn_phong(mat, world_normal(sf, normalize(normal[f])), sf.l, sf.view,
+                                         clamp(lit, 0.0, 1.0));
+    }
+    color /= total;
+    return true;
+}
+
 // The footprint's mean colour from the pyramid; the AOVs: the base plane where the centre ray meets it,
 // with the footprint's mean normal, feature id -1.
 DetailHit detail_far(SurfaceFrame sf, vec4 duv) {
-    // anisotropic filtering by hand: taps along the footprint's longer side, each trilinear over its
-    // share of the footprint
+    // the footprint's box by hand: a grid of trilinear taps over the parallelogram uv + a duv.xy + b duv.zw
+    // (a, b in [-1/2, 1/2]), FAR_TAPS_MINOR across its shorter side and as many more along its longer one as
+    // its elongation asks (at most FAR_MAX_TAPS), each read at the level where the taps are a texel apart
+    // (the GPU's own filter is a tent over two texels: wider than the pixel at the blend's start)
     bool x_major = dot(duv.xy, duv.xy) >= dot(duv.zw, duv.zw);
     vec2 major = x_major ? duv.xy : duv.zw;
     vec2 minor = x_major ? duv.zw : duv.xy;
-    int taps = int(clamp(ceil(length(major) / max(length(minor), 1e-12)), 1.0, float(FAR_MAX_TAPS)));
-    vec2 gmaj = FAR_GRADIENT_SCALE * major / float(taps);
-    vec2 gmin = FAR_GRADIENT_SCALE * minor;
+    int n_min = FAR_TAPS_MINOR;
+    int n_maj = int(clamp(ceil(float(n_min) * length(major) / max(length(minor), 1e-12)), float(n_min),
+                          float(FAR_MAX_TAPS)));
+    vec2 size = vec2(textureSize(u_far0, 0));
+    float spacing = min(length(major * size) / float(n_maj), length(minor * size) / float(n_min));
+    float lod = max(log2(max(spacing, 1e-6)), 0.0);
     vec4 A = vec4(0.0);
     vec4 B = vec4(0.0);
-    for (int i = 0; i < taps; ++i) {
-        vec2 uv = sf.uv + ((float(i) + 0.5) / float(taps) - 0.5) * major;
-        A += textureGrad(u_far0, uv, gmaj, gmin);
-        B += textureGrad(u_far1, uv, gmaj, gmin);
+    for (int j = 0; j < n_min; ++j) {
+        for (int i = 0; i < n_maj; ++i) {
+            vec2 uv = sf.uv + ((float(i) + 0.5) / float(n_maj) - 0.5) * major
+                    + ((float(j) + 0.5) / float(n_min) - 0.5) * minor;
+            A += textureLod(u_far0, uv, lod);
+            B += textureLod(u_far1, uv, lod);
+        }
     }
-    A = u_far_offset0 + u_far_scale0 * (A / float(taps));
-    B = u_far_offset1 + u_far_scale1 * (B / float(taps));
+    float taps = float(n_min * n_maj);
+    A = u_far_offset0 + u_far_scale0 * (A / taps);
+    B = u_far_offset1 + u_far_scale1 * (B / taps);
     float af = clamp(A.x + A.y, 0.0, 1.0);
     float ab = 1.0 - af;
     // the shares in shadow: the 45° share scaled by the light's cotangent (a groove wall's shadow is
@@ -95,24 +178,28 @@ DetailHit detail_far(SurfaceFrame sf, vec4 duv) {
         float w1 = clamp(A.x, 0.0, af) / af;
         vec3 kd = mix(p2.diffuse, p1.diffuse, w1);
         vec3 ks = mix(p2.specular, p1.specular, w1);
-        // the features' mean unit normal as seen from the view: each facet weighted by its area seen along
-        // v over its area seen from above, (n.v) / (n_h v_h) = 1 + (n_uv / n_h) . q, q = v_uv / v_h (the
-        // unclamped weight: what a near wall hides of the floor it takes back itself, to first order)
+        float s = mix(p2.shininess, p1.shininess, w1);
         vec3 m = vec3(B.xy, A.w) / af;
         vec2 mom = max(B.zw / af, vec2(0.0));
-        vec2 q = FAR_VIEW_WEIGHT * sf.dir.xy / min(sf.dir.z, -1e-6);
-        float mz = max(m.z, 0.05);
-        vec3 mv = vec3(m.xy + mom * q, m.z + dot(m.xy, q)) / max(1.0 + dot(m.xy, q) / mz, 0.1);
-        mv.z = max(mv.z, 0.05);
-        float len = clamp(length(mv), 1e-4, 1.0);   // shorter where the normals spread
-        vec3 nw = world_normal(sf, mv / length(mv));
-        float ndl = len * max(dot(nw, sf.l), 0.0);
-        // Toksvig: the spread of the normals widens the highlight (and lowers its peak)
-        float s = mix(p2.shininess, p1.shininess, w1);
-        float sp = max(s * len / (len + s * (1.0 - len)), 1.0);
-        vec3 hv = normalize(sf.l + sf.view);
-        float spec = ndl > 0.0 ? (1.0 + sp) / (1.0 + s) * pow(max(dot(nw, hv), 0.0), sp) : 0.0;
-        color += af * u_ambient * kd + lit_f * u_light_color * (kd * ndl + ks * spec);
+        vec3 fc;
+        if (far_facets(sf, Material(kd, ks, s), m, mom, (af - lit_f) / af, fc)) {
+            color += af * fc;
+        } else {
+            // no walls to speak of: the mean normal, as seen from the view (each facet weighted by its
+            // area seen along v over its area seen from above, 1 + (n_uv / n_h) . q), its length shortening
+            // the diffuse term and widening the highlight (Toksvig)
+            vec2 q = sf.dir.xy / min(sf.dir.z, -1e-6);
+            float mz = max(m.z, 0.05);
+            vec3 mv = vec3(m.xy + mom * q, m.z + dot(m.xy, q)) / max(1.0 + dot(m.xy, q) / mz, 0.1);
+            mv.z = max(mv.z, 0.05);
+            float len = clamp(length(mv), 1e-4, 1.0);
+            vec3 nw = world_normal(sf, mv / length(mv));
+            float ndl = len * max(dot(nw, sf.l), 0.0);
+            float sp = max(s * len / (len + s * (1.0 - len)), 1.0);
+            vec3 hv = normalize(sf.l + sf.view);
+            float spec = ndl > 0.0 ? (1.0 + sp) / (1.0 + s) * pow(max(dot(nw, hv), 0.0), sp) : 0.0;
+            color += af * u_ambient * kd + lit_f * u_light_color * (kd * ndl + ks * spec);
+        }
     }
     DetailHit hit;
     hit.discard_fragment = false;

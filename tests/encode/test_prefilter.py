@@ -126,3 +126,19 @@ def test_the_pyramid_is_built_only_on_request():
     np.testing.assert_array_equal(far.encoded.grid, plain.encoded.grid)
     # every level on the GPU, within a third of the grid and data textures
     assert 0 < far.report()["far_bytes"] <= (plain.encoded.grid.nbytes + plain.encoded.data.nbytes) / 3
+
+
+def test_the_gpu_storage_keeps_the_means_and_a_third_of_the_grid():
+    # 8-bit channels by an affine map: a value in range comes back within half a step; the mip chain of
+    # level 0 at about sqrt 2 cells a texel takes at most a third of the grid texture's 16 bytes a cell
+    scene = parse_scene(json_doc("bricks")).scene
+    far = encode_scene(scene, far=True).encoded.far
+    for level in prefilter.levels(far):
+        inside = np.clip(level, prefilter.GPU_OFFSET, prefilter.GPU_OFFSET + prefilter.GPU_SCALE)
+        back = prefilter.from_gpu(prefilter.to_gpu(level))
+        assert np.all(np.abs(back - inside) <= prefilter.GPU_SCALE / 510 + 1e-6)
+    assert far[..., 6:8].max() <= prefilter.M2_MAX  # the bricks' steep walls fit the moments' range
+    for n in (2, 3, 7, 16, 42, 64, 255, 1024):  # (a 1x1 grid still gets its one 8-byte texel)
+        w, h = prefilter.base_size(n, n)
+        assert w == h >= 1 and (w % 4 == 0 or w < 8)
+        assert prefilter.gpu_nbytes(w, h) <= 16 * n * n / 3

@@ -154,7 +154,7 @@ def test_aa_is_compiled_in_only_with_aa_and_adds_at_most_a_third_in_texture_memo
         return [(t.size, t.components, t.dtype) for t in textures]
 
     assert described(plain._textures) == described(aa._textures[:2])
-    assert [t.dtype for t in aa._textures[2:]] == ["f2", "f2"]
+    assert [t.dtype for t in aa._textures[2:]] == ["f1", "f1"]  # the pyramid's 8-bit channels
 
     def nbytes(t):  # every mipmap level of an RGBA texture
         w, h = t.size
@@ -166,6 +166,7 @@ def test_aa_is_compiled_in_only_with_aa_and_adds_at_most_a_third_in_texture_memo
             w, h = max(1, w // 2), max(1, h // 2)
 
     assert sum(map(nbytes, aa._textures[2:])) <= sum(map(nbytes, plain._textures)) / 3
+    assert sum(map(nbytes, aa._textures[2:])) == detail.far_nbytes
     plain.release()
     aa.release()
 

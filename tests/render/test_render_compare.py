@@ -163,7 +163,7 @@ def test_compare_runs_the_geometry_baseline(methods):
 
 def test_aa_counts_the_far_pyramid_in_its_bytes(ctx):
     """--aa reads the far-view pyramid as well as the grid and data textures: its panel's bytes are all three,
-    as uploaded (two RGBA half-float textures with their whole mip chains); point sampling's the two."""
+    as uploaded (two RGBA8 textures with their whole mip chains); point sampling's the two."""
     doc = scene_doc([line_path((0.0, 0.3), (1.0, 0.7)), line_path((0.2, 0.0), (0.6, 1.0))])
     scene = parse_scene(doc).scene
     mesh = load_mesh(SAMPLES / "plane.obj")
@@ -180,7 +180,7 @@ def test_aa_counts_the_far_pyramid_in_its_bytes(ctx):
         for tex in far_textures:
             w, h = tex.size
             while True:
-                uploaded += w * h * tex.components * 2  # half floats
+                uploaded += w * h * tex.components * int(tex.dtype[1:])  # bytes a component
                 if (w, h) == (1, 1):
                     break
                 w, h = max(w // 2, 1), max(h // 2, 1)

@@ -1,5 +1,5 @@
 """Far views (VARIANT_FAR, docs/geometry.md "Far views"): a far plane of fine grooves converges to the
-64-spp mean colour, a zoom-out turntable flickers within 1.4x the 64-spp one, pixels whose footprint
+64-spp mean colour, a zoom-out turntable flickers no more than the 64-spp one, pixels whose footprint
 stays below the blend's start are the exact --aa's, and only --aa builds and uploads the pyramid."""
 
 from __future__ import annotations
@@ -21,11 +21,11 @@ from helpers import SAMPLES, line_path, scene_doc
 
 LIGHT = (60.0, 50.0)
 #: the far plane's interior mean colour against the 64-spp reference's (linear RGB, each channel);
-#: measured 0.0038 dark (the pyramid's shading model: docs/geometry.md "Far views")
-MEAN_TOL = 0.006
-#: frame-to-frame difference energy of --aa over the reference's: measured 1.25 (the exact --aa alone
-#: 1.17, point sampling 61); the excess is in the blend, footprints of 2.5-5 cells
-FLICKER_RATIO = 1.4
+#: measured 0.0026 bright (the pyramid's facet model: docs/geometry.md "Far views"; 0.0038 dark before it)
+MEAN_TOL = 0.004
+#: frame-to-frame difference energy of --aa over the reference's (issue 14's target): measured 0.78 (the
+#: exact --aa alone 1.17, point sampling 61; 1.25 with 2x2-cell texels and the blend over 2.5-5 cells)
+FLICKER_RATIO = 1.0
 
 
 @pytest.fixture(scope="module")
