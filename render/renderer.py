@@ -49,6 +49,23 @@ def mesh_vertex_array(ctx: moderngl.Context, program: moderngl.Program, mesh: Me
     return vao, vbo, ibo
 
 
+def draw_front_then_back(ctx: moderngl.Context, vao: moderngl.VertexArray) -> None:
+    """Draw a mesh's front faces, then its back faces (both drawn: open meshes show their inside).
+
+    A back face hidden behind a front face already drawn then fails the depth test before it is shaded
+    (with a discard in the shader, llvmpipe still tests depth early and writes it late): on a closed mesh
+    seen from outside the hidden half cost 3-4x the visible half. Same pixels: the nearest fragment the
+    shader keeps wins in any order (only an exact depth tie between two triangles could differ). The path
+    renderer and the relief-mapping baseline both draw this way, so their times compare like for like.
+    """
+    ctx.enable(moderngl.CULL_FACE)
+    for culled in ("back", "front"):
+        ctx.cull_face = culled
+        vao.render(moderngl.TRIANGLES)
+    ctx.cull_face = "back"
+    ctx.disable(moderngl.CULL_FACE)
+
+
 def read_frame(fbo: moderngl.Framebuffer, size: tuple[int, int], background) -> Frame:
     """Read the float attachments (colour, hit, normal, texture normal) back, top row first; pixels no
     surface covered get ``background`` and feature id −2, and the colour's alpha is the coverage
@@ -279,17 +296,7 @@ class Renderer(ProgramOwner):
         self.shaded_fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
         for k, tex in enumerate(self._textures):
             tex.use(location=k)
-        # Front faces first, then back faces (both drawn: open meshes show their inside). A back face
-        # hidden behind a front face already drawn then fails the depth test before it is shaded (with a
-        # discard in the shader, llvmpipe still tests depth early and writes it late): on a closed mesh seen
-        # from outside the hidden half cost 3-4x the visible half. Same pixels: the nearest fragment the
-        # shader keeps wins in any order (only an exact depth tie between two triangles could differ).
-        self.ctx.enable(moderngl.CULL_FACE)
-        for culled in ("back", "front"):
-            self.ctx.cull_face = culled
-            self.vao.render(moderngl.TRIANGLES)
-        self.ctx.cull_face = "back"
-        self.ctx.disable(moderngl.CULL_FACE)
+        draw_front_then_back(self.ctx, self.vao)
         if self.msaa:
             for target in (self.coverage_fbo, self.centre_fbo):
                 target.use()

@@ -44,6 +44,7 @@ from ..renderer import (
     ProgramOwner,
     RenderOptions,
     Timing,
+    draw_front_then_back,
     mesh_vertex_array,
     read_frame,
     time_frames,
@@ -289,11 +290,10 @@ class ReliefRenderer(ProgramOwner):
     def draw(self) -> None:
         self.fbo.use()
         self.ctx.enable(moderngl.DEPTH_TEST)
-        self.ctx.disable(moderngl.CULL_FACE)
         self.fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
         self._relief.use(location=0)
         self._material.use(location=1)
-        self.vao.render(moderngl.TRIANGLES)
+        draw_front_then_back(self.ctx, self.vao)
 
     def read(self) -> Frame:
         """The frame at the output size: colour box-filtered over each ``k × k`` block, the AOVs taken at
