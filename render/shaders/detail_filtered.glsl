@@ -28,6 +28,10 @@ const float FAR_BLEND_START = 1.5;  // footprint (its longer side, in cells) whe
 const float FAR_MIX = 3.0;          // ... where it has FAR_MIX_WEIGHT
 const float FAR_MIX_WEIGHT = 0.75;
 const float FAR_BLEND_END = 8.0;    // ... and where it is all there is
+// Where the mean normal shades the features (no walls, or raised features): the share of the first-order
+// view weighting 1 + (n_uv / n_h) . q applied; 1 would be the full projected-area weighting, which ignores
+// what walls hide of one another. Fitted on the bricks at 35° elevation before the facets.
+const float FAR_VIEW_WEIGHT = 0.7;
 const int FAR_TAPS_MINOR = 2;   // taps across the footprint's shorter side
 const int FAR_MAX_TAPS = 8;     // most taps along its longer side
 
@@ -46,9 +50,10 @@ float far_weight(vec4 duv) {
 // mom's share of the walls, split between its two faces by the mean normal's component (m.u, m.v). Each
 // facet is seen with the weight 1 + (n_uv / n_h) . q (its area along the view over its area from above,
 // q = v_uv / v_h); a wall turned away from the view (weight < 0) is not seen and hides that much of
-// what lies in front of it, the floor first, then the facing wall. The features' shadowed
-// share (sh, of the feature share) falls on the floor first, less the part the view does not see (the same
-// wall hides and shadows where the view and the light are on one side of it), then on the walls. Each facet
+// what lies in front of it, the floor first, then the facing wall. The wall of an axis turned away from the
+// light shadows what lies in front of it likewise (sh < 0; else sh is the shadowed share of the features);
+// the shadow falls on the visible floor first, less the part the view does not see (the same wall hides
+// and shadows where the view and the light are on one side of it), then on the walls. Each facet
 // is shaded with its own normal (its own highlight and clamped diffuse). Returns false where the moments
 // imply no walls: the caller shades the mean normal.
 bool far_facets(SurfaceFrame sf, Material mat, vec3 m, vec2 mom, float sh, out vec3 color) {
@@ -72,6 +77,7 @@ bool far_facets(SurfaceFrame sf, Material mat, vec3 m, vec2 mom, float sh, out v
     normal[0] = vec3(0.0, 0.0, 1.0);
     float hidden_floor = 0.0;
     float hidden_lit_side = 0.0;  // hidden floor on the side the light also shadows
+    float shadow_geo = 0.0;       // the cast shadows of those walls under the light
     for (int k = 0; k < 2; ++k) {
         vec3 e = k == 0 ? vec3(1.0, 0.0, 0.0) : vec3(0.0, 1.0, 0.0);
         float qa = k == 0 ? q.x : q.y;
@@ -93,8 +99,11 @@ bool far_facets(SurfaceFrame sf, Material mat, vec3 m, vec2 mom, float sh, out v
         hidden_floor += from_floor;
         weight[facing] -= (hide - from_floor) / max(share[facing], 1e-6);
         // and that wall shadows the floor in front of it too when the light is on the viewer's side
-        float casts = share[away] * max(ta * abs(pa) - 1.0, 0.0);
-        if ((pa >= 0.0) == (qa >= 0.0)) hidden_lit_side += min(from_floor, casts);
+        // the wall turned away from the light shadows what lies in front of it, as it hides from the view
+        int dark = pa >= 0.0 ? 2 + 2 * k : 1 + 2 * k;
+        float casts = min(share[dark] * max(ta * abs(pa) - 1.0, 0.0), a_floor + share[3 - dark + 4 * k]);
+        shadow_geo += casts;
+        if (dark == away) hidden_lit_side += min(from_floor, casts);
     }
     weight[0] = 1.0 - hidden_floor / max(a_floor, 1e-6);
     float total = 0.0;
@@ -104,6 +113,7 @@ bool far_facets(SurfaceFrame sf, Material mat, vec3 m, vec2 mom, float sh, out v
     }
     if (total < 1e-6) return false;
     // the shadowed share: what of it the view sees, on the visible floor first, then on the walls
+    if (sh < 0.0) sh = min(shadow_geo, 1.0);
     float shade = max(sh - min(hidden_lit_side, sh), 0.0);
     float on_floor = min(shade, weight[0]);
     float on_walls = (total - weight[0]) > 1e-6 ? (shade - on_floor) / (total - weight[0]) : 0.0;
@@ -181,14 +191,27 @@ DetailHit detail_far(SurfaceFrame sf, vec4 duv) {
         float s = mix(p2.shininess, p1.shininess, w1);
         vec3 m = vec3(B.xy, A.w) / af;
         vec2 mom = max(B.zw / af, vec2(0.0));
+        // the features' shadowed share for the facets: their own walls' cast shadows under this light
+        // (sh < 0), none without shadows, all below the horizon
+        float sh = 0.0;
+#if VARIANT_SHADOWS
+        sh = sf.lt.z <= 0.0 ? 1.0 : -1.0;
+#endif
         vec3 fc;
-        if (far_facets(sf, Material(kd, ks, s), m, mom, (af - lit_f) / af, fc)) {
+#if HAS_PROTRUSION
+        // raised features: the moments cannot tell a ridge from a groove, so the facets' floor (hidden,
+        // shadowed) would be the tops; the mean normal shades them
+        bool facets = false;
+#else
+        bool facets = far_facets(sf, Material(kd, ks, s), m, mom, sh, fc);
+#endif
+        if (facets) {
             color += af * fc;
         } else {
             // no walls to speak of: the mean normal, as seen from the view (each facet weighted by its
             // area seen along v over its area seen from above, 1 + (n_uv / n_h) . q), its length shortening
             // the diffuse term and widening the highlight (Toksvig)
-            vec2 q = sf.dir.xy / min(sf.dir.z, -1e-6);
+            vec2 q = FAR_VIEW_WEIGHT * sf.dir.xy / min(sf.dir.z, -1e-6);
             float mz = max(m.z, 0.05);
             vec3 mv = vec3(m.xy + mom * q, m.z + dot(m.xy, q)) / max(1.0 + dot(m.xy, q) / mz, 0.1);
             mv.z = max(mv.z, 0.05);

@@ -1,6 +1,7 @@
 """Far views (VARIANT_FAR, docs/geometry.md "Far views"): a far plane of fine grooves converges to the
-64-spp mean colour, a zoom-out turntable flickers no more than the 64-spp one, pixels whose footprint
-stays below the blend's start are the exact --aa's, and only --aa builds and uploads the pyramid."""
+64-spp mean colour, so do trapezoid grooves seen low (masking and shadows), a zoom-out turntable flickers
+no more than the 64-spp one, pixels whose footprint stays below the blend's start are the exact --aa's,
+and only --aa builds and uploads the pyramid."""
 
 from __future__ import annotations
 
@@ -65,6 +66,32 @@ def test_a_far_plane_of_fine_grooves_converges_to_the_reference_mean(ctx, groove
     assert rmse(img) < rmse(img_exact), (rmse(img), rmse(img_exact))
     for r in (far, exact, point):
         r.release()
+
+
+def test_trapezoid_grooves_seen_low_keep_their_mean_colour(ctx):
+    # long grooves with a floor and walls steeper than the view (64° against 30° of elevation): the walls
+    # turned away from the view hide part of the floors, and those turned away from the light shadow part
+    # of them; the pyramid's facets (docs/geometry.md "Far views") carry both (measured: mean within
+    # 0.0005, RMSE 0.011; the mean normal with its fitted view weighting before them: 0.039 bright, 0.049)
+    prof = {"t": {"points": [[-0.006, 0.0], [-0.0036, -0.005], [0.0036, -0.005], [0.006, 0.0]]}}
+    paths = [line_path((-0.5, 0.01 + 0.02 * k), (1.5, 0.01 + 0.02 * k), caps="none", profile="t", material="m")
+             for k in range(50)]
+    mats = {"m": {"diffuse": [0.8, 0.8, 0.75], "specular": [0.3, 0.3, 0.3], "shininess": 24}}
+    base = {"diffuse": [0.5, 0.25, 0.2], "specular": [0.05, 0.05, 0.05], "shininess": 8}
+    doc = scene_doc(paths, profiles=prof, materials=mats, base_material=base)
+    detail = as_detail(encode_scene(parse_scene(doc).scene, grid=128, far=True).encoded)
+    mesh, size = load_mesh(SAMPLES / "plane.obj"), 48
+    cam = orbit_camera(mesh.centre, mesh.radius, (30.0, 30.0, 4.0), 35.0, (size, size))  # footprints ~8 cells
+    far = Renderer(mesh, (size, size), detail, RenderOptions(aa=True), ctx=ctx)
+    point = Renderer(mesh, (size, size), detail, RenderOptions(), ctx=ctx)
+    ref, img = point.render(cam, LIGHT, samples=64), far.render(cam, LIGHT)
+    inside = _interior(ref)
+    assert inside.sum() > 150
+    d = (img.color - ref.color)[inside, :3]
+    np.testing.assert_allclose(d.mean(0), 0.0, atol=MEAN_TOL)
+    assert float(np.sqrt((d**2).mean())) < 0.02
+    far.release()
+    point.release()
 
 
 def test_a_zoom_out_turntable_flickers_no_more_than_the_reference(ctx, grooves):
