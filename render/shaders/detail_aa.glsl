@@ -354,10 +354,11 @@ int footprint_single(SurfaceFrame sf, vec4 c, CellRay cr, vec4 duv) {
 #if VARIANT_SHADOWS
                 // nor may it shadow the footprint: the light rays from the centre ray's part in the cell,
                 // seen along the light in the profile plane (u = x - dl h / hl, region_sample's map),
-                // against its box's
-                if (!reach && sf.lt.z > 0.0) {
+                // against its box's. A profile below the base casts none: a light ray that leaves the
+                // footprint's element upwards stays above h = 0
+                vec4 box = sigma * profile_box(e.profile);
+                if (!reach && sf.lt.z > 0.0 && box.w > 0.0) {
                     float dl = dot(sf.lt.xy, N2) / sf.lt.z;
-                    vec4 box = sigma * profile_box(e.profile);
                     vec2 ub = vec2(min(box.x - dl * box.z, box.x - dl * box.w), 0.0);
                     ub.y = max(box.y - dl * box.z, box.y - dl * box.w);
                     ub.x = min(ub.x, min(box.y - dl * box.z, box.y - dl * box.w));

@@ -86,6 +86,26 @@ def test_region_sampling_of_an_isolated_groove_is_near_the_reference(ctx):
         assert aa < 0.3 * point, (light, aa, point)
 
 
+def test_region_sampling_of_parallel_grooves_that_share_cells(ctx):
+    # two parallel grooves close enough that a third of the cells along them list both (not isolated): a
+    # footprint only one of them can reach, or shadow, is region sampled all the same (HEAD before
+    # footprint_single supersampled those cells: 0.0030 and 0.0040 here)
+    doc = scene_doc([line_path((-0.5, 0.45), (1.5, 0.51), caps="none", width=0.5),
+                     line_path((-0.5, 0.48), (1.5, 0.54), caps="none", width=0.5)])
+    encoded = encode_scene(parse_scene(doc).scene).encoded
+    grid = np.asarray(encoded.grid)
+    occupied = grid[..., 1] >= 0.5
+    assert occupied.any() and (grid[..., 1][occupied] >= 2).mean() > 0.3
+    detail = as_detail(encoded)
+    mesh = load_mesh(PLANE)
+    for light in (LIGHT, (100.0, 20.0)):  # the low light across the grooves shadows their far walls
+        f = _render(ctx, mesh, detail, (15.0, 60.0, 1.0), light=light)
+        aa = _flip_interior(f["ref"], f["aa"])
+        point = _flip_interior(f["ref"], f["point"])
+        assert aa < 0.0025, (light, aa)
+        assert aa < 0.3 * point, (light, aa, point)
+
+
 def test_region_sampling_handles_protrusions_overhangs_and_one_sided_profiles(ctx):
     mesh = load_mesh(PLANE)
     for name in ("letters", "overhang", "one-sided", "curve"):
