@@ -247,9 +247,11 @@ float region_sample(SurfaceFrame sf, int rec, CellRay cr, vec4 duv, inout vec3 a
     float lo = fp.lo;
     float hi = fp.lo + fp.s;
     // shadows other features cast (its own are found in the profile plane below): the visible point of
-    // the footprint's centre traced towards the light, once for the whole footprint
+    // the footprint's centre traced towards the light, once for the whole footprint. None can fall where
+    // nothing rises above the base and the surface does not bend up towards the light: the solid is then
+    // the base less subtractions, and a light ray that leaves the element's profile upwards meets nothing
 #if VARIANT_SHADOWS
-    {
+    if (u_h_top > 0.0 || sf.kappa_l < 0.0) {
         float key;
         int w = envelope_winner(0, 0.0, key);
         if (w != -2 && key <= cr.t_out + 1e-6) {
