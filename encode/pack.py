@@ -26,6 +26,11 @@ from .tolerances import (
     MATERIAL_LIMIT,
     PERTURBATION_LIMIT,
     REF_LIMIT,
+    REL_CAP,
+    REL_CORNER,
+    REL_KIND_SHIFT,
+    REL_TJUNCTION,
+    SIDE_BOTH,
 )
 
 LAYOUT_VERSION = 2  # 2: profile records gained their x extent (texel 1); 1 is no longer read
@@ -94,6 +99,16 @@ def _pairs_within(starts: np.ndarray, counts: np.ndarray, done: np.ndarray | Non
                 yield (base + ci).ravel(), (base + cj).ravel(), np.repeat(g, len(ci))
             s += step
             step *= 2
+
+
+def _any_relation(lists: CellLists, kind: int, side: int | None = None) -> bool:
+    """Whether some list entry's q1 or q2 is a relation of ``kind`` (and ``side``, if given): the shader's
+    code for that kind runs only on such an entry (``element_span``), so without one it is compiled out."""
+    q = np.concatenate([np.asarray(lists.q1, dtype=np.int64), np.asarray(lists.q2, dtype=np.int64)])
+    hit = ((q >> REL_KIND_SHIFT) & 3) == kind
+    if side is not None:
+        hit &= (q & 3) == side
+    return bool(hit.any())
 
 
 def crossing_cells(els: Elements, lists: CellLists, nu: int, nv: int) -> np.ndarray:
@@ -371,6 +386,10 @@ def pack(scene: Scene, els: Elements, lists: CellLists, nu: int, nv: int) -> Pac
         "has_curved_perturbation": int(any(p["kind"] == "sine" for p in els.perturbations)),
         "has_crossing": int(crossing_n > 0),
         "has_non_height_field": int(any(f & 2 for f in prof_flags)),
+        # what a cell's relations call for (docs/format.md): each absent kind is compiled out of the shader
+        "has_caps": int(_any_relation(lists, REL_CAP, SIDE_BOTH)),
+        "has_corner": int(_any_relation(lists, REL_CORNER)),
+        "has_intersected_end": int(_any_relation(lists, REL_TJUNCTION, SIDE_BOTH)),
         "max_list": max_list,
         "max_profile_points": max_points,
         "max_hits": max_hits,

@@ -27,6 +27,9 @@ from .mesh import Material
 #: capability flags read from the EXR metadata (``pathdetail:<name>``), all default 0
 FLAGS = ("has_quadratic", "has_multi", "has_special", "has_protrusion", "has_perturbation",
          "has_curved_perturbation", "has_crossing", "has_non_height_field")
+#: relation flags (``pathdetail:<name>``) that compile a piece of the CSG code in, each default 1: an EXR
+#: written before the encoder recorded them keeps the code (docs/format.md)
+RELATION_FLAGS = {"has_caps": "HAS_CAPS", "has_corner": "HAS_CORNER", "has_intersected_end": "HAS_INTERSECTED_END"}
 #: sizes of the generic (all-on) variant: at least these, more if the scene needs more
 GENERIC_MAX_HITS = 16
 GENERIC_MAX_LIST = 16
@@ -176,6 +179,7 @@ def variant_defines(
         max_list = max(1, int(detail.number("max_list", 1)))
         if generic:
             defines.update(HAS_QUADRATIC=1, HAS_CSG=1, HAS_PROTRUSION=1, HAS_PERTURBATION=1, HAS_CURVED_PERTURBATION=1,
+                           **{name: 1 for name in RELATION_FLAGS.values()},
                            CONFIG_MAX_HITS=max(max_hits, GENERIC_MAX_HITS),
                            CONFIG_MAX_LIST=max(max_list, GENERIC_MAX_LIST))
         else:
@@ -188,6 +192,8 @@ def variant_defines(
                 HAS_CURVED_PERTURBATION=int(detail.flag("has_curved_perturbation")),
                 CONFIG_MAX_HITS=max_hits,
                 CONFIG_MAX_LIST=max_list,
+                **{define: int(detail.flag(flag) if flag in detail.meta else True)
+                   for flag, define in RELATION_FLAGS.items()},
             )
     if detail is not None:
         # a ray crosses at most N + M cells (plus corners); the walk's safety bound follows the grid

@@ -23,6 +23,15 @@
 #ifndef HAS_CURVED_PERTURBATION
 #define HAS_CURVED_PERTURBATION 1 // some perturbation bends along its path (a sine): probe perturbed hits
 #endif
+#ifndef HAS_CAPS
+#define HAS_CAPS 1            // with HAS_CSG: some path end is capped (a cap element beyond an isolated end)
+#endif
+#ifndef HAS_CORNER
+#define HAS_CORNER 1          // with HAS_CSG: some joint of two elements is a corner (the miter clip)
+#endif
+#ifndef HAS_INTERSECTED_END
+#define HAS_INTERSECTED_END 1 // with HAS_CSG: some end stops on another path's centre line (a T-junction)
+#endif
 #ifndef VARIANT_AA
 #define VARIANT_AA 0          // approximate antialiasing (section 5.7)
 #endif

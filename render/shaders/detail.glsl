@@ -101,6 +101,7 @@ float eval_cell(vec4 cell, Ray r, float ta, float tb, vec2 xref, out vec4 info, 
         // a cap element claims nothing alone: intersected with its ending element's intervals below
         if (reach[i] && !e.cap) keep[nk++] = i;
     }
+#if HAS_CSG && HAS_CAPS
     // One loop over jobs: each element that reaches (its span, its intervals clipped to it), then,
     // beyond an isolated end, its cap element (the element's intervals there intersected with the
     // cap's). One copy of the interval code, run once per job.
@@ -117,19 +118,26 @@ float eval_cell(vec4 cell, Ray r, float ta, float tb, vec2 xref, out vec4 info, 
         if (end < 0) {
             push_clipped(sp.range, sp.c0, sp.c1, range);
         } else {
-#if HAS_CSG
             push_capped(sp.beyond[end], range);
-#endif
         }
         // the next job: this element's next end with a cap that reaches, else the next element
         int next = -1;
-#if HAS_CSG
         if (end < 0 && sp.cap_pos[0] >= 0 && sp.beyond[0].x < sp.beyond[0].y && reach[sp.cap_pos[0]]) next = 0;
         else if (end < 1 && sp.cap_pos[1] >= 0 && sp.beyond[1].x < sp.beyond[1].y && reach[sp.cap_pos[1]]) next = 1;
-#endif
         end = next;
         if (end < 0) ++j;
     }
+#else
+    // no capped end in the scene: one job per element that reaches (its span, its intervals clipped to it)
+    for (int j = 0; j < nk; ++j) {
+        int i = keep[j];
+        int rec = list[i];
+        Element e = load_element(rec);
+        Span sp = element_span(e, rec, i, count, list, r);
+        element_intervals(0, e, rec, fr[i], sg[i], r);
+        push_clipped(sp.range, sp.c0, sp.c1, range);
+    }
+#endif
     return first_entry(ta, info);
 }
 

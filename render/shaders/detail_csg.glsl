@@ -219,7 +219,7 @@ Span element_span(Element e, int rec, int i, int count, int list[CONFIG_MAX_LIST
     sp.cap_pos[0] = -1;
     sp.cap_pos[1] = -1;
     bool done[2] = bool[2](false, false);
-#if HAS_CSG
+#if HAS_CSG && (HAS_CORNER || HAS_INTERSECTED_END || HAS_CAPS)
     for (int w = 0; w < 2; ++w) {
         int q = w == 0 ? e.q1 : e.q2;
         int kind = rel_kind(q);
@@ -229,13 +229,19 @@ Span element_span(Element e, int rec, int i, int count, int list[CONFIG_MAX_LIST
         int nb = list[nb_pos];
         Element o = load_element(nb);
         vec2 E = end_point(e, end);
-        if (kind == REL_CORNER && !done[end]) {
+        // one branch per relation kind, each compiled only where the scene has it (the chain's shape
+        // as before: an else-if chain compiles to faster code on llvmpipe than separate ifs)
+        if (false) {
+#if HAS_CORNER
+        } else if (kind == REL_CORNER && !done[end]) {
             // miter: the line through the joint perpendicular to T_in + T_out; each keeps its side
             vec2 t_self = end_tangent(e, end);
             vec2 t_other = end_tangent(o, 1 - end);
             vec2 m = safe_normalize(t_self + t_other, t_self);
             span_keep(sp, r, E, end == 1 ? m : -m, rec);
             done[end] = true;
+#endif
+#if HAS_INTERSECTED_END
         } else if (kind == REL_TJUNCTION && rel_side(q) == SIDE_BOTH && !done[end]) {
             // intersected end: stop at the through element's centre line, keeping the body's side
             Frame fo = element_frame(o, E);
@@ -248,6 +254,8 @@ Span element_span(Element e, int rec, int i, int count, int list[CONFIG_MAX_LIST
             float side = dot(body - fo.c, No);
             span_keep(sp, r, fo.c, side >= 0.0 ? -No : No, rec);
             done[end] = true;
+#endif
+#if HAS_CAPS
         } else if (kind == REL_CAP && rel_side(q) == SIDE_BOTH && !done[end] && o.cap) {
             vec2 out_t = end == 1 ? end_tangent(e, 1) : -end_tangent(e, 0);
             span_keep(sp, r, E, out_t, rec);
@@ -255,6 +263,7 @@ Span element_span(Element e, int rec, int i, int count, int list[CONFIG_MAX_LIST
             sp.cap_rec[end] = nb;
             sp.cap_pos[end] = nb_pos;
             done[end] = true;
+#endif
         }
     }
 #endif
