@@ -155,10 +155,29 @@ void pick_offer(inout Pick p, float w, vec3 pos, vec4 info) {
 
 // Whether an end of element e (frame f at the centre ray's base crossing) is within the footprint's
 // reach: the rays' travel down to the deepest point plus the footprint along T.
+// Whether an end of element e (frame f at the centre ray's base crossing) is within the footprint's
+// reach — the rays' travel down to the deepest point plus the footprint along T —, or, for a quadratic,
+// the footprint is not that far inside the element's span (the normal lines at its ends, by which the
+// spans of docs/geometry.md clip it; a line's closest point lies inside them): a quadratic folded back on
+// itself, its control point beyond its end, keeps only what lies past its end's normal line.
 bool end_within_reach(Element e, Frame f, Ray r, vec4 duv) {
     float reach = 0.5 * (abs(dot(duv.xy, f.T)) + abs(dot(duv.zw, f.T)))
                 + length(r.d) * max((u_h_min - r.hA) / r.hB, 0.0);
-    return min(distance(f.c, e.p0), distance(f.c, e.p2)) <= reach;
+    bool near = min(distance(f.c, e.p0), distance(f.c, e.p2)) <= reach;
+#if HAS_QUADRATIC
+    if (e.quad) {
+        // the footprint's points lie up to `size` across from f.c: their distance to a normal line
+        // differs from f.c's by up to size |N . T_end|
+        vec2 N2 = vec2(-f.T.y, f.T.x);
+        vec4 box = perturbation_scale(e.perturbation, f.s) * profile_box(e.profile);
+        float size = max(abs(box.x), abs(box.y)) + 0.5 * (abs(dot(duv.xy, N2)) + abs(dot(duv.zw, N2)));
+        vec2 t0 = end_tangent(e, 0);
+        vec2 t1 = end_tangent(e, 1);
+        near = near || dot(f.c - e.p0, t0) <= reach + size * abs(dot(N2, t0))
+                    || dot(e.p2 - f.c, t1) <= reach + size * abs(dot(N2, t1));
+    }
+#endif
+    return near;
 }
 
 // Region sampling (section 5.7) of the isolated element at texel rec, for the part of the footprint the

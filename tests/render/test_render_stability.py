@@ -1,5 +1,6 @@
 """Numerical robustness of the detail shader: grid-aligned and vertical rays, elements on cell borders,
-degenerate quadratics, extreme profiles, duplicates, long lists, large grids, tiny view changes."""
+degenerate quadratics, extreme profiles, duplicates, long lists, large grids, tiny view changes; --aa on
+the same cases."""
 
 from __future__ import annotations
 
@@ -13,6 +14,7 @@ from path_detail.encode.encoder import encode_scene
 from path_detail.encode.paths import parse_scene
 from path_detail.encode.solid import Solid
 from path_detail.render.detail import as_detail
+from path_detail.render.image import linear_to_srgb
 from path_detail.render.mesh import load_mesh
 from path_detail.render.reference.image import reference
 from path_detail.render.renderer import Renderer, RenderOptions
@@ -126,3 +128,32 @@ def test_empty_scene_is_the_base_surface(ctx, plane):
     base = _frame(ctx, bare, None, cam)
     np.testing.assert_allclose(f.color, base.color, atol=1e-5)
     assert (f.hit[..., 2][f.hit[..., 3] > 0] == -1).all()
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_aa_on_the_hard_cases_is_finite_and_no_worse_than_point_sampling(ctx, plane, name):
+    # --aa's region sampling takes an element as straight across the footprint and its supersampling
+    # evaluates the cells along the centre ray only: on the degenerate cases it stays finite, within the
+    # colour range, and (sRGB RMSE against 32 samples per pixel) at most 1.15x point sampling's error in
+    # every view and below it in most (a quadratic folded back on itself was region-sampled past its span,
+    # 4x point sampling's error from above, until the span test of end_within_reach)
+    paths, grid = CASES[name]
+    _, detail = _detail(paths, grid)
+    ratios = []
+    for view in [(0.0, 35.0, 1.5), (90.0, 20.0, 1.5), (0.0, 90.0, 1.5)]:
+        cam = _camera(plane, FOCUS.get(name, (0.5, 0.5)), view, size=40, fov=FOV.get(name, 35.0))
+        frames = {}
+        for key, aa, spp in (("point", False, 1), ("aa", True, 1), ("ref", False, 32)):
+            r = Renderer(plane, (cam.width, cam.height), detail, RenderOptions(aa=aa), ctx=ctx)
+            frames[key] = r.render(cam, (60.0, 50.0), samples=spp)
+            r.release()
+        f = frames["aa"]
+        for a in (f.color, f.hit, f.normal, f.tnormal):
+            assert np.isfinite(a).all()
+        assert (f.color >= 0.0).all() and (f.color[..., 3] <= 1.0 + 1e-6).all()
+        ref = linear_to_srgb(frames["ref"].color[..., :3])
+        err = {k: float(np.sqrt(((linear_to_srgb(frames[k].color[..., :3]) - ref) ** 2).mean()))
+               for k in ("point", "aa")}
+        ratios.append(err["aa"] / max(err["point"], 1e-6))
+        assert err["aa"] <= 1.15 * err["point"] + 1e-4, (name, view, err)
+    assert sorted(ratios)[1] < 1.0, (name, ratios)
