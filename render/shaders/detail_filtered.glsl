@@ -5,8 +5,8 @@
 // features, their unit normals and the second moments n_u^2 / n_h, n_v^2 / n_h (premultiplied by the
 // feature indicator), and the share in a cast shadow under a 45° light. The
 // levels are box reductions of one another, stored as 8-bit channels by an affine map (u_far_offset,
-// u_far_scale), so the GPU's trilinear filtering over the footprint (textureGrad with the UV
-// derivatives, taps along its longer side) decoded is the mean over the footprint.
+// u_far_scale), so the mean of trilinear taps (textureLod) over the footprint, decoded, is the mean over
+// the footprint.
 // Blended in by footprint size (far_weight): none below FAR_BLEND_START cells.
 // Included by detail_aa.glsl when VARIANT_FAR.
 
@@ -54,8 +54,9 @@ float far_weight(vec4 duv) {
 // light shadows what lies in front of it likewise (sh < 0; else sh is the shadowed share of the features);
 // the shadow falls on the visible floor first, less the part the view does not see (the same wall hides
 // and shadows where the view and the light are on one side of it), then on the walls. Each facet
-// is shaded with its own normal (its own highlight and clamped diffuse). Returns false where the moments
-// imply no walls: the caller shades the mean normal.
+// is shaded with its own normal (its own highlight and clamped diffuse); with shadows, a light below the
+// horizon lights no facet (as the exact walk). Returns false where the moments imply no walls: the caller
+// shades the mean normal.
 bool far_facets(SurfaceFrame sf, Material mat, vec3 m, vec2 mom, float sh, out vec3 color) {
     color = vec3(0.0);
     float mt = mom.x + mom.y;
@@ -98,7 +99,6 @@ bool far_facets(SurfaceFrame sf, Material mat, vec3 m, vec2 mom, float sh, out v
         float from_floor = min(hide, a_floor);
         hidden_floor += from_floor;
         weight[facing] -= (hide - from_floor) / max(share[facing], 1e-6);
-        // and that wall shadows the floor in front of it too when the light is on the viewer's side
         // the wall turned away from the light shadows what lies in front of it, as it hides from the view
         int dark = pa >= 0.0 ? 2 + 2 * k : 1 + 2 * k;
         float casts = min(share[dark] * max(ta * abs(pa) - 1.0, 0.0), a_floor + share[3 - dark + 4 * k]);
@@ -117,9 +117,13 @@ bool far_facets(SurfaceFrame sf, Material mat, vec3 m, vec2 mom, float sh, out v
     float shade = max(sh - min(hidden_lit_side, sh), 0.0);
     float on_floor = min(shade, weight[0]);
     float on_walls = (total - weight[0]) > 1e-6 ? (shade - on_floor) / (total - weight[0]) : 0.0;
+    bool below = false;
+#if VARIANT_SHADOWS
+    below = sf.lt.z <= 0.0;
+#endif
     for (int f = 0; f < 5; ++f) {
         if (weight[f] <= 0.0) continue;
-        float lit = f == 0 ? 1.0 - on_floor / weight[0] : 1.0 - on_walls;
+        float lit = below ? 0.0 : f == 0 ? 1.0 - on_floor / weight[0] : 1.0 - on_walls;
         color += weight[f] * blinn_phong(mat, world_normal(sf, normalize(normal[f])), sf.l, sf.view,
                                          clamp(lit, 0.0, 1.0));
     }
@@ -133,7 +137,9 @@ DetailHit detail_far(SurfaceFrame sf, vec4 duv) {
     // the footprint's box by hand: a grid of trilinear taps over the parallelogram uv + a duv.xy + b duv.zw
     // (a, b in [-1/2, 1/2]), FAR_TAPS_MINOR across its shorter side and as many more along its longer one as
     // its elongation asks (at most FAR_MAX_TAPS), each read at the level where the taps are a texel apart
-    // (the GPU's own filter is a tent over two texels: wider than the pixel at the blend's start)
+    // (the GPU's own filter is a tent over two texels: wider than the pixel at the blend's start). Past the
+    // cap the taps along the longer side are further apart; the level from their spacing measured worse
+    // (bricks, elevation 3-8°, D 4-12, sRGB RMSE against 64 spp over the pixels it changes: +0.0004-0.0014)
     bool x_major = dot(duv.xy, duv.xy) >= dot(duv.zw, duv.zw);
     vec2 major = x_major ? duv.xy : duv.zw;
     vec2 minor = x_major ? duv.zw : duv.xy;
@@ -163,6 +169,9 @@ DetailHit detail_far(SurfaceFrame sf, vec4 duv) {
     // base first (the tops of protrusions are at h_top and lit)
     float lit_b = ab;
     float lit_f = af;
+#if HAS_PROTRUSION
+    bool raised = u_h_top > 0.0;  // at run time: the generic variant has HAS_PROTRUSION on every scene
+#endif
 #if VARIANT_SHADOWS
     if (sf.lt.z <= 0.0) {
         lit_b = 0.0;
@@ -170,7 +179,7 @@ DetailHit detail_far(SurfaceFrame sf, vec4 duv) {
     } else {
         float S = max(A.z, 0.0) * length(sf.lt.xy) / sf.lt.z;
 #if HAS_PROTRUSION
-        float Sb = min(S, ab);
+        float Sb = raised ? min(S, ab) : 0.0;
         lit_b = ab - Sb;
         lit_f = af - min(S - Sb, af);
 #else
@@ -192,16 +201,16 @@ DetailHit detail_far(SurfaceFrame sf, vec4 duv) {
         vec3 m = vec3(B.xy, A.w) / af;
         vec2 mom = max(B.zw / af, vec2(0.0));
         // the features' shadowed share for the facets: their own walls' cast shadows under this light
-        // (sh < 0), none without shadows, all below the horizon
+        // (sh < 0), none without shadows (below the horizon far_facets lights nothing)
         float sh = 0.0;
 #if VARIANT_SHADOWS
-        sh = sf.lt.z <= 0.0 ? 1.0 : -1.0;
+        sh = -1.0;
 #endif
         vec3 fc;
 #if HAS_PROTRUSION
         // raised features: the moments cannot tell a ridge from a groove, so the facets' floor (hidden,
         // shadowed) would be the tops; the mean normal shades them
-        bool facets = false;
+        bool facets = !raised && far_facets(sf, Material(kd, ks, s), m, mom, sh, fc);
 #else
         bool facets = far_facets(sf, Material(kd, ks, s), m, mom, sh, fc);
 #endif
