@@ -344,18 +344,19 @@ float region_sample(SurfaceFrame sf, int rec, CellRay cr, vec4 duv, inout vec3 a
 }
 
 // A cell of several elements (or relations) can still hold a single feature for this footprint: the
-// record of its one (non-cap) element whose profile box the footprint's rays can reach over the centre
-// ray's range in the cell, -1 when none can (the footprint meets the base plane here, if anything), -2
-// when several can (the cell is supersampled). The box test is profile_reaches' with the box widened
-// by the footprint's half extent across the element, the frame taken where region sampling takes it;
-// a quadratic's by half a cell more (its frame moves along the ray), and a perturbed element, whose
-// width changes along it, always counts as reaching.
+// record of its one (non-cap) element whose profile box the footprint's rays can reach, -1 when none can
+// (the footprint meets the base plane here, if anything), -2 when several can (the cell is supersampled).
+// The rays are tested from the cell's entry down to the deepest point (region sampling takes facets at
+// any depth), against profile_reaches' box widened by the footprint's half extent across the element,
+// the frame taken where region sampling takes it. A quadratic's box is widened by as much more as the
+// curve can leave its tangent there over the rays' travel (half its greatest curvature times the travel
+// squared), and a perturbed element, whose width changes along it, always counts as reaching.
 int footprint_single(SurfaceFrame sf, vec4 c, CellRay cr, vec4 duv) {
     Ray r = cr.r;
     if (r.hB > -1e-9) return -2;  // a rising chord (curved mesh): region sampling would refuse it
     float t_base = -r.hA / r.hB;
     vec2 xref = r.o + clamp(t_base, cr.t_in, min(cr.t_out, 0.5 * BIG)) * r.d;
-    float half_cell = 0.5 / float(min(u_grid_size.x, u_grid_size.y));
+    vec2 range = vec2(cr.t_in, max(cr.t_out, (u_h_min - r.hA) / r.hB));
     int count = min(int(c.g), CONFIG_MAX_LIST);
     int k = int(c.r);
     int one = -1;
@@ -367,27 +368,43 @@ int footprint_single(SurfaceFrame sf, vec4 c, CellRay cr, vec4 duv) {
             Frame f = element_frame(e, xref);
             if (!reach) {
                 vec2 N2 = vec2(-f.T.y, f.T.x);
-                float wide = 0.5 * (abs(dot(duv.xy, N2)) + abs(dot(duv.zw, N2))) + (e.quad ? half_cell : 0.0);
+                float wide = 0.5 * (abs(dot(duv.xy, N2)) + abs(dot(duv.zw, N2)));
+#if HAS_QUADRATIC
+                if (e.quad) {
+                    // greatest curvature |a x (b - a)| / (2 |v|^3) where the speed |v| = |B'/2| is least
+                    vec2 a = e.p1 - e.p0;
+                    vec2 ba = e.p2 - e.p1 - a;
+                    float tv = dot(ba, ba) > 1e-20 ? clamp(-dot(a, ba) / dot(ba, ba), 0.0, 1.0) : 0.0;
+                    float lv = length(a + tv * ba);
+                    float kappa = abs(a.x * ba.y - a.y * ba.x) / max(2.0 * lv * lv * lv, 1e-30);
+                    float travel = length(r.d) * (range.y - range.x)
+                                 + 0.5 * (abs(dot(duv.xy, f.T)) + abs(dot(duv.zw, f.T)));
+                    wide += 0.5 * kappa * travel * travel;
+                }
+#endif
                 // the footprint's rays, in the profile plane, are the centre ray's moved by up to `wide`
                 // across: the box widened by as much on both sides, tested against the centre ray
                 float sigma = perturbation_scale(e.perturbation, f.s);
-                reach = profile_reaches_widened(e, f, sigma, r, vec2(cr.t_in, cr.t_out), wide);
+                reach = profile_reaches_widened(e, f, sigma, r, range, wide);
 #if VARIANT_SHADOWS
-                // nor may it shadow the footprint: the light rays from the centre ray's part in the cell,
+                // nor may it shadow the footprint: the light rays from the centre ray's part in range,
                 // seen along the light in the profile plane (u = x - dl h / hl, region_sample's map),
-                // against its box's. A profile below the base casts none: a light ray that leaves the
-                // footprint's element upwards stays above h = 0
+                // against its box's. A profile below the base casts none (a light ray that leaves the
+                // footprint's element upwards stays above h = 0), unless its wedge cuts a protrusion
                 vec4 box = sigma * profile_box(e.profile);
+#if HAS_PROTRUSION
+                if (u_h_top > 0.0 && (int(data_texel(e.profile).y) & 8) != 0) reach = true;
+#endif
                 if (!reach && sf.lt.z > 0.0 && box.w > 0.0) {
                     float dl = dot(sf.lt.xy, N2) / sf.lt.z;
                     vec2 ub = vec2(min(box.x - dl * box.z, box.x - dl * box.w), 0.0);
                     ub.y = max(box.y - dl * box.z, box.y - dl * box.w);
                     ub.x = min(ub.x, min(box.y - dl * box.z, box.y - dl * box.w));
                     ub.y = max(ub.y, max(box.x - dl * box.z, box.x - dl * box.w));
-                    float d_in = dot(r.o + cr.t_in * r.d - f.c, N2);
-                    float d_out = dot(r.o + cr.t_out * r.d - f.c, N2);
-                    float u_in = d_in - dl * (r.hA + r.hB * cr.t_in);
-                    float u_out = d_out - dl * (r.hA + r.hB * cr.t_out);
+                    float d_in = dot(r.o + range.x * r.d - f.c, N2);
+                    float d_out = dot(r.o + range.y * r.d - f.c, N2);
+                    float u_in = d_in - dl * (r.hA + r.hB * range.x);
+                    float u_out = d_out - dl * (r.hA + r.hB * range.y);
                     reach = max(u_in, u_out) + wide + 1e-5 >= ub.x && min(u_in, u_out) - wide - 1e-5 <= ub.y;
                 }
 #endif
@@ -611,7 +628,8 @@ DetailHit detail_aa(SurfaceFrame sf, vec4 duv) {
                 }
             }
             float got = -1.0;
-            if (isolated) {
+            // (an element region-sampled once per pixel: with the list of them full, supersampled)
+            if (isolated && n_regioned < AA_REGIONED) {
                 vec3 part = vec3(0.0);
                 vec3 part0 = vec3(0.0);
                 vec4 ext;
@@ -629,7 +647,7 @@ DetailHit detail_aa(SurfaceFrame sf, vec4 duv) {
                     acc += remain * part;  // (no shadows: nothing to trace, added in place)
 #endif
                     remain *= max(1.0 - got, 0.0);
-                    if (n_regioned < AA_REGIONED) regioned[n_regioned++] = rec;
+                    regioned[n_regioned++] = rec;
                 }
             }
             if (got < 0.0) {
