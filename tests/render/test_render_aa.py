@@ -202,13 +202,16 @@ def test_aa_stays_finite_at_one_degree_of_elevation(ctx, bricks):
 def test_aa_specialized_and_generic_give_the_same_pixels(ctx, name):
     mesh = load_mesh(PLANE)
     detail = load_detail(SAMPLES / f"{name}.paths.json")
-    cam = orbit_camera(mesh.centre, mesh.radius, (20.0, 50.0, 1.0), 35.0, (48, 48))
     a = Renderer(mesh, (48, 48), detail, RenderOptions(aa=True), ctx=ctx)
     b = Renderer(mesh, (48, 48), detail, RenderOptions(aa=True, generic=True), ctx=ctx)
-    assert a.defines != b.defines
-    fa, fb = a.render(cam, LIGHT), b.render(cam, LIGHT)
-    np.testing.assert_allclose(fa.color, fb.color, atol=1e-5)
-    np.testing.assert_array_equal(fa.hit[..., 2], fb.hit[..., 2])
+    assert a.defines != b.defines and a.defines["VARIANT_FAR"] == 1
+    # near (footprints within a cell: the exact walk) and far (D 8: the pyramid alone where footprints
+    # pass 8 cells, its shading choices among them)
+    for dist in (1.0, 8.0):
+        cam = orbit_camera(mesh.centre, mesh.radius, (20.0, 50.0, dist), 35.0, (48, 48))
+        fa, fb = a.render(cam, LIGHT), b.render(cam, LIGHT)
+        np.testing.assert_allclose(fa.color, fb.color, atol=1e-5)
+        np.testing.assert_array_equal(fa.hit[..., 2], fb.hit[..., 2])
     a.release()
     b.release()
 

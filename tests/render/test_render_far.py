@@ -1,5 +1,6 @@
 """Far views (VARIANT_FAR, docs/geometry.md "Far views"): a far plane of fine grooves converges to the
-64-spp mean colour, so do trapezoid grooves seen low (masking and shadows), a zoom-out turntable flickers
+64-spp mean colour, so do trapezoid grooves seen low (masking and shadows; the generic variant too, and
+under a light below the horizon, which lights nothing), a zoom-out turntable flickers
 no more than the 64-spp one, pixels whose footprint stays below the blend's start are the exact --aa's,
 and only --aa builds and uploads the pyramid."""
 
@@ -68,11 +69,9 @@ def test_a_far_plane_of_fine_grooves_converges_to_the_reference_mean(ctx, groove
         r.release()
 
 
-def test_trapezoid_grooves_seen_low_keep_their_mean_colour(ctx):
-    # long grooves with a floor and walls steeper than the view (64° against 30° of elevation): the walls
-    # turned away from the view hide part of the floors, and those turned away from the light shadow part
-    # of them; the pyramid's facets (docs/geometry.md "Far views") carry both (measured: mean within
-    # 0.0005, RMSE 0.011; the mean normal with its fitted view weighting before them: 0.039 bright, 0.049)
+@pytest.fixture(scope="module")
+def trapezoids():
+    # long grooves with a floor and walls steeper than the view (64° against 30° of elevation)
     prof = {"t": {"points": [[-0.006, 0.0], [-0.0036, -0.005], [0.0036, -0.005], [0.006, 0.0]]}}
     paths = [line_path((-0.5, 0.01 + 0.02 * k), (1.5, 0.01 + 0.02 * k), caps="none", profile="t", material="m")
              for k in range(50)]
@@ -80,18 +79,42 @@ def test_trapezoid_grooves_seen_low_keep_their_mean_colour(ctx):
     base = {"diffuse": [0.5, 0.25, 0.2], "specular": [0.05, 0.05, 0.05], "shininess": 8}
     doc = scene_doc(paths, profiles=prof, materials=mats, base_material=base)
     detail = as_detail(encode_scene(parse_scene(doc).scene, grid=128, far=True).encoded)
-    mesh, size = load_mesh(SAMPLES / "plane.obj"), 48
+    return load_mesh(SAMPLES / "plane.obj"), detail
+
+
+def _trapezoid_error(ctx, trapezoids, light, options):
+    """The far view's difference from the 64-spp reference over the interior (linear RGB, ``(N, 3)``)."""
+    mesh, detail = trapezoids
+    size = 48
     cam = orbit_camera(mesh.centre, mesh.radius, (30.0, 30.0, 4.0), 35.0, (size, size))  # footprints ~8 cells
-    far = Renderer(mesh, (size, size), detail, RenderOptions(aa=True), ctx=ctx)
+    far = Renderer(mesh, (size, size), detail, options, ctx=ctx)
     point = Renderer(mesh, (size, size), detail, RenderOptions(), ctx=ctx)
-    ref, img = point.render(cam, LIGHT, samples=64), far.render(cam, LIGHT)
+    ref, img = point.render(cam, light, samples=64), far.render(cam, light)
     inside = _interior(ref)
     assert inside.sum() > 150
-    d = (img.color - ref.color)[inside, :3]
-    np.testing.assert_allclose(d.mean(0), 0.0, atol=MEAN_TOL)
-    assert float(np.sqrt((d**2).mean())) < 0.02
     far.release()
     point.release()
+    return (img.color - ref.color)[inside, :3]
+
+
+@pytest.mark.parametrize("generic", [False, True])
+def test_trapezoid_grooves_seen_low_keep_their_mean_colour(ctx, trapezoids, generic):
+    # the walls turned away from the view hide part of the floors, and those turned away from the light
+    # shadow part of them; the pyramid's facets (docs/geometry.md "Far views") carry both (measured: mean
+    # within 0.0005, RMSE 0.011; the mean normal with its fitted view weighting before them: 0.039 bright,
+    # 0.049). The generic variant, built for protrusions, tells at run time that these grooves have none and
+    # shades the same facets (measured with the base-shadow / mean-normal model instead: 0.054 bright, 0.056)
+    d = _trapezoid_error(ctx, trapezoids, LIGHT, RenderOptions(aa=True, generic=generic))
+    np.testing.assert_allclose(d.mean(0), 0.0, atol=MEAN_TOL)
+    assert float(np.sqrt((d**2).mean())) < 0.02
+
+
+def test_a_light_below_the_horizon_lights_no_far_facet(ctx, trapezoids):
+    # the exact walk and the reference light nothing (ambient alone); the facets, walls facing the light
+    # included, neither (measured: mean within 0.0002, RMSE 0.0011; lit walls before: 0.017 bright, 0.026)
+    d = _trapezoid_error(ctx, trapezoids, (0.0, -5.0), RenderOptions(aa=True))
+    np.testing.assert_allclose(d.mean(0), 0.0, atol=0.001)
+    assert float(np.sqrt((d**2).mean())) < 0.004
 
 
 def test_a_zoom_out_turntable_flickers_no_more_than_the_reference(ctx, grooves):
