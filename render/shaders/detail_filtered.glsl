@@ -139,7 +139,8 @@ DetailHit detail_far(SurfaceFrame sf, vec4 duv) {
     // its elongation asks (at most FAR_MAX_TAPS), each read at the level where the taps are a texel apart
     // (the GPU's own filter is a tent over two texels: wider than the pixel at the blend's start). Past the
     // cap the taps along the longer side are further apart; the level from their spacing measured worse
-    // (bricks, elevation 3-8°, D 4-12, sRGB RMSE against 64 spp over the pixels it changes: +0.0004-0.0014)
+    // (bricks, 128², elevation 3-8°, D 4-16: sRGB RMSE against 256 spp over the pixels it changes up by
+    // 0.0002-0.0028 in each of 7 views)
     bool x_major = dot(duv.xy, duv.xy) >= dot(duv.zw, duv.zw);
     vec2 major = x_major ? duv.xy : duv.zw;
     vec2 minor = x_major ? duv.zw : duv.xy;
