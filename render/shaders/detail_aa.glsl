@@ -397,10 +397,8 @@ int footprint_single(SurfaceFrame sf, vec4 c, CellRay cr, vec4 duv) {
 #endif
                 if (!reach && sf.lt.z > 0.0 && box.w > 0.0) {
                     float dl = dot(sf.lt.xy, N2) / sf.lt.z;
-                    vec2 ub = vec2(min(box.x - dl * box.z, box.x - dl * box.w), 0.0);
-                    ub.y = max(box.y - dl * box.z, box.y - dl * box.w);
-                    ub.x = min(ub.x, min(box.y - dl * box.z, box.y - dl * box.w));
-                    ub.y = max(ub.y, max(box.x - dl * box.z, box.x - dl * box.w));
+                    // the box's corners seen along the light: (min_x, max_x) less dl times its heights
+                    vec2 ub = vec2(box.x - max(dl * box.z, dl * box.w), box.y - min(dl * box.z, dl * box.w));
                     float d_in = dot(r.o + range.x * r.d - f.c, N2);
                     float d_out = dot(r.o + range.y * r.d - f.c, N2);
                     float u_in = d_in - dl * (r.hA + r.hB * range.x);
