@@ -32,7 +32,7 @@ def test_ci_runs_the_readmes_test_command_verbatim():
     out = subprocess.run(["bash", str(ROOT / ".ci" / "run"), "--print-command"], capture_output=True, text=True,
                          check=True, timeout=60)
     assert out.stdout == cmds[1] + "\n"
-    assert cmds[1].endswith("python -m pytest -q")
+    assert cmds[1].endswith("python -m pytest -q -n auto")
 
 
 def test_quick_start_commands_install_into_a_virtual_environment():
