@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import statistics
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 
 import moderngl
@@ -365,6 +365,29 @@ def time_frames(ctx: moderngl.Context, warm: Callable[[], None], frame: Callable
         ctx.finish()
         samples.append((time.perf_counter() - t0) * 1e3)
     return Timing(frames=len(samples), warmup=warmup, ms_per_frame=statistics.median(samples), ms_all=samples)
+
+
+def time_interleaved(ctx: moderngl.Context, draws: Mapping[str, Callable[[], None]], frames: int,
+                     warmup: int) -> dict[str, Timing]:
+    """Every one of ``draws`` timed in rounds: ``warmup`` untimed rounds, then ``frames`` rounds that draw
+    each in turn, ``ctx.finish()`` around each draw; per draw the median ms. Timed one after another, a
+    method measured while the machine was slow (a shared VM, a GPU changing clocks) looks slow; taken in
+    rounds a drift slows them all alike, and ``ms_all[i]`` of two draws are the same round's, so their
+    ratio round by round shows how steady a comparison is."""
+    for _ in range(warmup):
+        for draw in draws.values():
+            draw()
+            ctx.finish()
+    samples: dict[str, list[float]] = {label: [] for label in draws}
+    for _ in range(max(frames, 1)):
+        for label, draw in draws.items():
+            ctx.finish()
+            t0 = time.perf_counter()
+            draw()
+            ctx.finish()
+            samples[label].append((time.perf_counter() - t0) * 1e3)
+    return {label: Timing(frames=len(v), warmup=warmup, ms_per_frame=statistics.median(v), ms_all=v)
+            for label, v in samples.items()}
 
 
 def subpixel_offsets(n: int) -> list[tuple[float, float]]:

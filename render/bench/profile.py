@@ -14,12 +14,14 @@ Each stage is a shader variant compiled to stop after it (``CONFIG_PROFILE_STAGE
 
 Beside them, in the same run: ``--aa`` with and without shadows, and relief mapping at 1024² with and
 without 4× FSAA (the baselines of the speed targets). Every figure is the median ms/frame of
-``frames`` draws after ``warmup`` (``ctx.finish()`` around each); compare rows of one run only.
+``frames`` rounds after ``warmup``, a round drawing every method of the view once in turn
+(``renderer.time_interleaved``, ``ctx.finish()`` around each draw); compare rows of one run only.
 """
 
 from __future__ import annotations
 
 import json
+import statistics
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -31,7 +33,7 @@ from ..camera import orbit_camera
 from ..compare import MethodSet
 from ..context import get_context, gl_renderer
 from ..detail import as_detail
-from ..renderer import Renderer, RenderOptions
+from ..renderer import Renderer, RenderOptions, time_interleaved
 from .suite import DEFAULT_SCENES, LIGHT, SAMPLES, load_bench_scene
 
 #: (label, RenderOptions fields) of the cumulative stages
@@ -57,13 +59,13 @@ PROFILE_SCENES = (*DEFAULT_SCENES, "sphere.obj")
 class ProfileConfig:
     size: int = 256
     views: dict[str, tuple[float, float, float]] = field(default_factory=lambda: dict(BENCH_VIEWS))
-    frames: int = 3
+    frames: int = 5  # rounds (time_interleaved)
     warmup: int = 1
     relief: bool = True
 
     @classmethod
     def quick(cls) -> ProfileConfig:
-        return cls(size=128, views={"close": (20.0, 55.0, 0.55), "middle": (30.0, 40.0, 1.5)}, frames=3, warmup=1)
+        return cls(size=128, views={"close": (20.0, 55.0, 0.55), "middle": (30.0, 40.0, 1.5)}, frames=7, warmup=1)
 
     @classmethod
     def tiny(cls) -> ProfileConfig:
@@ -93,16 +95,19 @@ def run_profile(scenes: list[str | Path], cfg: ProfileConfig, out_dir: str | Pat
             if progress is not None:
                 progress(f"{sc.name}: {view_name}", total)
             cam = orbit_camera(sc.mesh.centre, sc.mesh.radius, view, DEFAULT_FOV, size)
-            ms = {label: r.time(cam, LIGHT, frames=cfg.frames, warmup=cfg.warmup).ms_per_frame
-                  for label, r in renderers.items()}
             covered = float((renderers["+ AOVs"].render(cam, LIGHT).hit[..., 3] > 0).mean())
+            timed = dict(renderers)
             if methods is not None:
                 for fsaa in (False, True):
-                    rr = methods.relief_renderer(RELIEF_RESOLUTION, fsaa)
-                    label = f"relief {RELIEF_RESOLUTION}²" + (" 4x FSAA" if fsaa else "")
-                    ms[label] = rr.time(cam, LIGHT, frames=cfg.frames, warmup=cfg.warmup).ms_per_frame
+                    timed[f"relief {RELIEF_RESOLUTION}²" + (" 4x FSAA" if fsaa else "")] = \
+                        methods.relief_renderer(RELIEF_RESOLUTION, fsaa)
+            for r in timed.values():
+                r.set_scene(cam, LIGHT)
+            # in rounds, every method once a round: a drift of the machine's speed slows them all alike
+            timings = time_interleaved(ctx, {label: r.draw for label, r in timed.items()}, cfg.frames, cfg.warmup)
             results["rows"].append({"scene": sc.name, "view": view_name, "covered": covered,
-                                    "ms": {k: round(v, 3) for k, v in ms.items()},
+                                    "ms": {k: round(t.ms_per_frame, 3) for k, t in timings.items()},
+                                    "ms_rounds": {k: [round(x, 3) for x in t.ms_all] for k, t in timings.items()},
                                     "defines": renderers["+ AOVs"].defines})
         for r in renderers.values():
             r.release()
@@ -115,7 +120,8 @@ def run_profile(scenes: list[str | Path], cfg: ProfileConfig, out_dir: str | Pat
 def profile_targets(results: dict) -> list[dict]:
     """The speed targets, per scene × view, from one run: point sampling (the full renderer) ≤ relief
     mapping 1024²; ``--aa`` ≤ 2× point sampling and ≤ relief 1024² with 4× FSAA; the sphere's ms per
-    covered pixel within 2× the plane's bricks'. ``met`` is None where a method was not timed."""
+    covered pixel within 2× the plane's bricks'. A ratio of two methods is the median of their ratios
+    round by round (``time_interleaved``), with its range; ``met`` is None where a method was not timed."""
     out = []
     relief, fsaa = f"relief {RELIEF_RESOLUTION}²", f"relief {RELIEF_RESOLUTION}² 4x FSAA"
     def base(name: str) -> str:  # a mesh scene is named "<mesh>+<detail>"
@@ -124,16 +130,23 @@ def profile_targets(results: dict) -> list[dict]:
     per_px = {(base(r["scene"]), r["view"]): r["ms"]["+ AOVs"] / max(r["covered"], 1e-9) for r in results["rows"]}
 
     def add(row, target, a, b, factor=1.0):
-        met = None if a is None or b is None else a <= factor * b
-        detail = "not timed" if met is None else f"{a:.1f} vs {b:.1f} ms ({a / b:.2f}×)"
-        out.append({"scene": row["scene"], "view": row["view"], "target": target, "met": met, "detail": detail})
+        ms, rounds = row["ms"], row.get("ms_rounds", {})
+        if a not in ms or b not in ms:
+            out.append({"scene": row["scene"], "view": row["view"], "target": target, "met": None,
+                        "detail": "not timed"})
+            return
+        # the ratio of the two methods within each round (the same moment), its median the verdict's
+        per_round = sorted(x / y for x, y in zip(rounds.get(a, []), rounds.get(b, []), strict=True) if y > 0)
+        ratio = statistics.median(per_round) if per_round else ms[a] / ms[b]
+        detail = f"{ms[a]:.1f} vs {ms[b]:.1f} ms ({ratio:.2f}×"
+        detail += f"; rounds {per_round[0]:.2f}–{per_round[-1]:.2f}×)" if len(per_round) > 1 else ")"
+        out.append({"scene": row["scene"], "view": row["view"], "target": target, "met": ratio <= factor,
+                    "ratio": round(ratio, 4), "ratio_rounds": [round(x, 4) for x in per_round], "detail": detail})
 
     for row in results["rows"]:
-        ms = row["ms"]
-        point, aa = ms["+ AOVs"], ms.get("--aa")
-        add(row, f"point sampling ≤ {relief}", point, ms.get(relief))
-        add(row, "--aa ≤ 2× point sampling", aa, point, 2.0)
-        add(row, f"--aa ≤ {fsaa}", aa, ms.get(fsaa))
+        add(row, f"point sampling ≤ {relief}", "+ AOVs", relief)
+        add(row, "--aa ≤ 2× point sampling", "--aa", "+ AOVs", 2.0)
+        add(row, f"--aa ≤ {fsaa}", "--aa", fsaa)
         if base(row["scene"]) == "sphere" and ("bricks", row["view"]) in per_px:
             out.append({"scene": row["scene"], "view": row["view"], "target": "sphere ≤ 2× bricks per covered pixel",
                         "met": per_px[("sphere", row["view"])] <= 2.0 * per_px[("bricks", row["view"])],
@@ -146,11 +159,13 @@ def profile_markdown(results: dict) -> str:
     """The profile as a markdown table: ms/frame per stage (and its increment), then the other methods."""
     stages = results["stages"]
     extra = [k for k in results["rows"][0]["ms"] if k not in stages] if results["rows"] else []
-    lines = [f"# Where the time goes ({results['size']}², median of {results['frames']} frames after "
+    lines = [f"# Where the time goes ({results['size']}², median of {results['frames']} rounds after "
              f"{results['warmup']} warm-up)", "",
              f"GL renderer: `{results['gl_renderer']}` — {results['date']}. Each stage is a shader variant "
              "that stops after it (`python -m path_detail.cli.main bench --profile`); ms/frame, with the "
-             "stage's own share in parentheses. Compare within this run only.", "",
+             "stage's own share in parentheses. A round draws every method of the view once, in turn, so a "
+             "drift of the machine's speed slows them all alike; a target's ratio is the median of the two "
+             "methods' ratios round by round, with their range. Compare within this run only.", "",
              "| scene | view | " + " | ".join(stages) + " | " + " | ".join(extra) + " |",
              "|---|---|" + "---:|" * (len(stages) + len(extra))]
     for row in results["rows"]:

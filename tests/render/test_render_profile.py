@@ -1,5 +1,6 @@
 """``bench --profile``'s stage variants and the colour-only renderer: each compiles and draws, the
-colour-only variant gives the full renderer's colours, and the CLI writes the profile."""
+colour-only variant gives the full renderer's colours, the methods are timed in rounds and the targets
+judged on their ratios round by round, and the CLI writes the profile."""
 
 from __future__ import annotations
 
@@ -12,11 +13,11 @@ from typer.testing import CliRunner
 from path_detail.cli.main import app
 from path_detail.encode.encoder import encode_scene
 from path_detail.encode.paths import load_scene
-from path_detail.render.bench.profile import STAGES
+from path_detail.render.bench.profile import STAGES, profile_targets
 from path_detail.render.camera import orbit_camera
 from path_detail.render.detail import as_detail
 from path_detail.render.mesh import load_mesh
-from path_detail.render.renderer import Renderer, RenderOptions
+from path_detail.render.renderer import Renderer, RenderOptions, time_interleaved
 
 from helpers import SAMPLES
 
@@ -78,3 +79,26 @@ def test_bench_profile_writes_the_table(tmp_path, monkeypatch):
     assert targets["point sampling ≤ relief 1024²"]["met"] is None  # --tiny times no relief mapping
     md = (out / "profile.md").read_text()
     assert data["gl_renderer"] in md and "| bricks | middle |" in md
+
+
+def test_methods_are_timed_in_rounds(ctx):
+    calls = []
+    draws = {name: (lambda n=name: calls.append(n)) for name in ("a", "b", "c")}
+    timings = time_interleaved(ctx, draws, frames=3, warmup=1)
+    assert calls == ["a", "b", "c"] * 4  # a warm-up round, then three timed ones, every method once a round
+    assert all(t.frames == 3 and len(t.ms_all) == 3 and t.warmup == 1 for t in timings.values())
+    assert timings["a"].ms_per_frame == sorted(timings["a"].ms_all)[1]
+
+
+def test_a_target_is_judged_on_the_ratio_within_each_round():
+    # the machine slowed in the last two rounds: the medians alone (20 vs 21) say met, but within every
+    # round point sampling took longer than relief mapping (ratios 1.2, 1.1, 1.05)
+    row = {"scene": "bricks", "view": "close", "covered": 1.0,
+           "ms": {"+ AOVs": 20.0, "relief 1024²": 21.0, "--aa": 50.0},
+           "ms_rounds": {"+ AOVs": [12.0, 22.0, 42.0], "relief 1024²": [10.0, 20.0, 40.0], "--aa": [30.0, 50.0, 90.0]}}
+    targets = {t["target"]: t for t in profile_targets({"rows": [row]})}
+    t = targets["point sampling ≤ relief 1024²"]
+    assert t["met"] is False and t["ratio"] == 1.1 and t["ratio_rounds"] == [1.05, 1.1, 1.2]
+    assert "(1.10×; rounds 1.05–1.20×)" in t["detail"]
+    assert targets["--aa ≤ 2× point sampling"]["met"] is False  # 2.5, 2.27, 2.14 within the rounds
+    assert targets["--aa ≤ relief 1024² 4x FSAA"]["met"] is None
