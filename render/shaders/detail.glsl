@@ -422,7 +422,9 @@ float cell_first_hit(vec4 c, Ray r, float t_in, float t_out, vec3 dir, bool prob
 #if HAS_QUADRATIC || HAS_PERTURBATION
             step = STEP_REFINE;
             pass = 0;
-            piece_done = !(refine && t_hit < BIG);
+            // (a hit at the very point the frames were taken at is settled: a pass would take them there
+            // again and find it again, as the base plane's entry where the ray crosses h = 0)
+            piece_done = !(refine && t_hit < BIG) || t_hit == tx;
 #endif
         } else if (step == STEP_REFINE) {
 #if HAS_QUADRATIC || HAS_PERTURBATION
