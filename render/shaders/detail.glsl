@@ -496,7 +496,8 @@ Trace profile_stop(Trace tr, CellRay cr, vec4 c, vec2 uv0, vec3 dir) {
 // the way), then the cell is evaluated. A SIMD machine that masks branches instead of taking them
 // (llvmpipe) runs a loop body for all its lanes until every lane is done: with one loop, every cell
 // walked cost a whole cell evaluation. detail_sample steps the view ray and then the light ray in one
-// loop (one copy of the trace in the shader).
+// loop (one copy of the trace in the shader); --aa's job loop steps its light rays with tracer_walk and
+// tracer_hit around its one cell evaluation, which its supersamples share.
 struct Tracer {
     Walk w;
     vec4 last_sub;
@@ -518,12 +519,11 @@ Tracer tracer_begin(vec2 uv0, float h0, vec3 dir, float kappa_dir) {
     return t;
 }
 
-// Walk on to the next cell with elements that the ray reaches and evaluate it (or end the trace).
-void tracer_step(inout Tracer t) {
+// Walk on to the next cell with elements that the ray reaches: true with that cell (cr, c) when it is to
+// be evaluated (cell_first_hit, then tracer_hit), false when the trace ended on the way (t.done).
+bool tracer_walk(inout Tracer t, out CellRay cr, out vec4 c) {
     vec2 uv0 = t.w.uv0;
     vec3 dir = t.w.dir;
-    CellRay cr;
-    vec4 c;
     for (; t.it < CONFIG_MAX_STEPS; ++t.it) {
         cr = walk_cell(t.w);
         if (cr.left) {
@@ -563,7 +563,7 @@ void tracer_step(inout Tracer t) {
         }
         walk_next(t.w, cr);
     }
-    if (t.done) return;
+    if (t.done) return false;
     if (t.it >= CONFIG_MAX_STEPS) {
         // the step bound ran out (never on a grid the bound was sized for): take the base plane
         float tb = abs(dir.z) > 1e-20 ? max(-t.w.h0 / dir.z, t.w.t_in) : t.w.t_in;
@@ -571,23 +571,39 @@ void tracer_step(inout Tracer t) {
         t.tr.t = tb;
         t.tr.pos = vec3(uv0 + tb * dir.xy, 0.0);
         t.done = true;
-        return;
+        return false;
     }
 #if CONFIG_PROFILE_STAGE > 0 && CONFIG_PROFILE_STAGE < 4
     t.done = true;  // (the early profile stages stop in the walk above: no cell evaluation compiled)
+    return false;
 #else
-    vec4 info;
-    float t_hit = cell_first_hit(c, cr.r, cr.t_in, cr.t_out, dir, true, t.last_sub, info);
+    return true;
+#endif
+}
+
+// The evaluation of the cell tracer_walk stopped at (cr): its first hit t_hit (BIG: none) and facet info.
+void tracer_hit(inout Tracer t, CellRay cr, float t_hit, vec4 info) {
     if (t_hit < BIG) {
         t.tr.found = true;
         t.tr.t = t_hit;
-        t.tr.pos = vec3(uv0 + t_hit * dir.xy, cr.r.hA + cr.r.hB * t_hit);
+        t.tr.pos = vec3(t.w.uv0 + t_hit * t.w.dir.xy, cr.r.hA + cr.r.hB * t_hit);
         t.tr.info = info;
         t.done = true;
         return;
     }
     walk_next(t.w, cr);  // (a cell with elements is inside the grid)
     ++t.it;
+}
+
+// Walk on to the next cell with elements that the ray reaches and evaluate it (or end the trace).
+void tracer_step(inout Tracer t) {
+    CellRay cr;
+    vec4 c;
+    if (!tracer_walk(t, cr, c)) return;
+#if !(CONFIG_PROFILE_STAGE > 0 && CONFIG_PROFILE_STAGE < 4)
+    vec4 info;
+    float t_hit = cell_first_hit(c, cr.r, cr.t_in, cr.t_out, t.w.dir, true, t.last_sub, info);
+    tracer_hit(t, cr, t_hit, info);
 #endif
 }
 

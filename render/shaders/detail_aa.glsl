@@ -185,7 +185,7 @@ bool end_within_reach(Element e, Frame f, Ray r, vec4 duv) {
 // shadows the footprint's centre) and returns the share of the footprint resolved; -1 when region
 // sampling does not apply here (the caller supersamples): a rising chord on a curved mesh, or an element
 // end within the footprint's reach. ext: the visible point of the footprint's centre and the margin
-// for its light ray (aa_flush; margin < 0: none to trace, acc holds).
+// for its light ray (traced in detail_aa's job loop; margin < 0: none to trace, acc holds).
 float region_sample(SurfaceFrame sf, int rec, CellRay cr, vec4 duv, inout vec3 acc, inout vec3 acc0,
                     inout Pick pick, out vec4 ext) {
     ext = vec4(0.0, 0.0, 0.0, -1.0);
@@ -428,10 +428,10 @@ bool base_crossing(SurfaceFrame sf, CellRay cr, out vec3 pos) {
 
 // --- the contributions, their light rays traced after the walk ------------------------------------------
 // The walk records each contribution to the colour (an event: its weight, and a region's two colours or
-// a supersampled cell's samples) and the light rays they need (queries); aa_flush traces every query in
-// one loop (one copy of the trace in the shader, stepped by tracer_step: a group's lanes trace their
-// queries side by side), then adds the events up in the walk's order (the sums of a colour computed in
-// place). The walk pauses for a flush when the next cell might not fit.
+// a supersampled cell's samples) and the light rays they need (queries); a flush traces every query (in
+// detail_aa's job loop, the one copy of the cell evaluation: a group's lanes trace their queries side by
+// side), then aa_sum adds the events up in the walk's order (the sums of a colour computed in place). The
+// walk pauses for a flush when the next cell might not fit.
 const int AA_EVENTS = CONFIG_AA_SAMPLES + 4;
 const int AA_QUERIES = 2 * CONFIG_AA_SAMPLES + 4;
 float gEv_w[AA_EVENTS];     // weight
@@ -477,30 +477,8 @@ float aa_verdict(Trace sh, int q) {
     return (sh.found && other >= 0 && other != rec && distance(sh.pos, pos) > tol + gQ_margin[q]) ? 0.0 : 1.0;
 }
 
-// Trace the queries, add the events to acc in order, and empty both lists.
-void aa_flush(SurfaceFrame sf, inout vec3 acc) {
-    int q = 0;
-    bool tracing = false;
-    int steps = 0;
-    Tracer t;
-    for (int guard = 0; q < gQ_n && guard < AA_QUERIES * (CONFIG_MAX_STEPS + 2); ++guard) {
-        if (!tracing) {
-            float lit;
-            if (aa_known(sf, q, lit)) {
-                gQ_lit[q++] = lit;
-                continue;
-            }
-            t = tracer_begin(shadow_start(sf, gQ_pos[q]), u_h_top, -sf.lt, sf.kappa_l);
-            tracing = true;
-            steps = 0;
-        }
-        tracer_step(t);
-        if (t.done || ++steps > CONFIG_MAX_STEPS) {
-            gQ_lit[q] = aa_verdict(t.tr, q);
-            ++q;
-            tracing = false;
-        }
-    }
+// Add the events to acc in order (their queries answered in gQ_lit), and empty both lists.
+void aa_sum(SurfaceFrame sf, inout vec3 acc) {
     for (int e = 0; e < gEv_n; ++e) {
         vec3 part = gEv_c1[e];
         if (gEv_q1[e] < 0) {
@@ -543,30 +521,26 @@ DetailHit detail_aa(SurfaceFrame sf, vec4 duv) {
     gEv_n = 0;
     gQ_n = 0;
 #endif
-    // Two nested loops (as the point-sampling trace's): the inner one walks on, cheaply, to the next
-    // cell whose element has to be resolved (an empty or already resolved cell's base plane is tested on
-    // the way); the outer one resolves it. A SIMD group that masks branches (llvmpipe) runs a loop body
-    // for all its lanes until every lane is done: with one loop, every cell walked cost a resolution.
-    // The outermost loop flushes the contributions when the lists are full (once, normally; without
-    // shadows the colours are added in place and it runs once).
-    bool walking = true;
+    // Loops nested as the point-sampling trace's: the innermost walks on, cheaply, to the next cell whose
+    // element has to be resolved (an empty or already resolved cell's base plane is tested on the way); the
+    // outer one resolves it by region sampling, or supersamples it in the job loop, which also traces the
+    // queries' light rays when the walk is over or its lists are full (a flush). A SIMD group that masks
+    // branches (llvmpipe) runs a loop body for all its lanes until every lane is done: with one loop, every
+    // cell walked cost a resolution. The job loop holds the shader's one copy of the cell evaluation
+    // (cell_first_hit): a second one, for the light rays, cost llvmpipe a third of the frame even where no
+    // lane traced any.
     int it = 0;  // cells walked
+    for (int guard = 0; guard <= 2 * CONFIG_MAX_STEPS + 2; ++guard) {
+        CellRay cr;
+        vec4 c;
+        bool sample_cell = false;  // supersample cell c in the job loop
+        bool flush = false;        // trace the queries' light rays in the job loop, then add the events up
+        bool over = !(it < CONFIG_MAX_STEPS && remain > 1e-4);  // the walk is over
 #if VARIANT_SHADOWS
-    for (int flush = 0; walking && flush <= CONFIG_MAX_STEPS; ++flush) {
-#else
-    {
+        // room for this cell's event and the base's
+        flush = !over && (gEv_n + 2 > AA_EVENTS || gQ_n + CONFIG_AA_SAMPLES + 1 > AA_QUERIES);
 #endif
-        bool full = false;
-        while (it < CONFIG_MAX_STEPS && remain > 1e-4) {
-#if VARIANT_SHADOWS
-            // room for this cell's event and the base's
-            if (gEv_n + 2 > AA_EVENTS || gQ_n + CONFIG_AA_SAMPLES + 1 > AA_QUERIES) {
-                full = true;
-                break;
-            }
-#endif
-            CellRay cr;
-            vec4 c;
+        if (!over && !flush) {
             bool resolve = false;
             bool isolated = false;
             int rec = -1;
@@ -602,8 +576,8 @@ DetailHit detail_aa(SurfaceFrame sf, vec4 duv) {
                 if (!cr.inside) break;
                 walk_next(w, cr);
             }
-            if (!resolve) break;
-            if (!isolated) {
+            over = !resolve;
+            if (resolve && !isolated) {
                 // a cell of several elements may hold one feature for this footprint: region-sampled
                 // as an isolated cell; none: the base plane, as an empty cell
                 int one = footprint_single(sf, c, cr, duv);
@@ -615,54 +589,128 @@ DetailHit detail_aa(SurfaceFrame sf, vec4 duv) {
                         if (base_crossing(sf, cr, pos)) {
                             reached = true;
                             end_pos = pos;
-                            break;
+                            over = true;
+                        } else {
+                            walk_next(w, cr);
+                            ++it;
+                            continue;
                         }
-                        walk_next(w, cr);
-                        ++it;
-                        continue;
                     }
                     isolated = true;
                     rec = one;
                 }
             }
-            float got = -1.0;
-            // (an element region-sampled once per pixel: with the list of them full, supersampled)
-            if (isolated && n_regioned < AA_REGIONED) {
-                vec3 part = vec3(0.0);
-                vec3 part0 = vec3(0.0);
-                vec4 ext;
-                got = region_sample(sf, rec, cr, duv, part, part0, pick, ext);
-                if (got >= 0.0) {
+            if (!over) {
+                float got = -1.0;
+                // (an element region-sampled once per pixel: with the list of them full, supersampled)
+                if (isolated && n_regioned < AA_REGIONED) {
+                    vec3 part = vec3(0.0);
+                    vec3 part0 = vec3(0.0);
+                    vec4 ext;
+                    got = region_sample(sf, rec, cr, duv, part, part0, pick, ext);
+                    if (got >= 0.0) {
 #if VARIANT_SHADOWS
-                    gEv_w[gEv_n] = remain;
-                    gEv_c1[gEv_n] = part;
-                    gEv_c0[gEv_n] = part0;
-                    gEv_q0[gEv_n] = ext.w >= 0.0 ? gQ_n : -1;
-                    gEv_q1[gEv_n] = -1;
-                    ++gEv_n;
-                    if (ext.w >= 0.0) aa_query(ext.xyz, vec4(0.0, 0.0, 0.0, float(rec)), ext.w);
+                        gEv_w[gEv_n] = remain;
+                        gEv_c1[gEv_n] = part;
+                        gEv_c0[gEv_n] = part0;
+                        gEv_q0[gEv_n] = ext.w >= 0.0 ? gQ_n : -1;
+                        gEv_q1[gEv_n] = -1;
+                        ++gEv_n;
+                        if (ext.w >= 0.0) aa_query(ext.xyz, vec4(0.0, 0.0, 0.0, float(rec)), ext.w);
 #else
-                    acc += remain * part;  // (no shadows: nothing to trace, added in place)
+                        acc += remain * part;  // (no shadows: nothing to trace, added in place)
 #endif
-                    remain *= max(1.0 - got, 0.0);
-                    regioned[n_regioned++] = rec;
+                        remain *= max(1.0 - got, 0.0);
+                        regioned[n_regioned++] = rec;
+                        walk_next(w, cr);  // (a cell with elements is inside the grid)
+                        ++it;
+                        continue;
+                    }
+                }
+                sample_cell = true;
+            }
+        }
+        if (over) {
+#if VARIANT_SHADOWS
+            // the base surface takes what is left (its query traced in this last flush)
+            if (reached && remain > 1e-4) {
+                vec4 base = vec4(0.0, 0.0, 1.0, -1.0);
+                gEv_w[gEv_n] = remain;
+                gEv_q0[gEv_n] = gQ_n;
+                gEv_q1[gEv_n] = gQ_n + 1;
+                ++gEv_n;
+                aa_query(end_pos, base, -1.0);
+                pick_offer(pick, remain, end_pos, base);
+                remain = 0.0;
+            }
+            flush = true;
+#else
+            break;
+#endif
+        }
+        // The jobs, one cell evaluation each: the cell's supersamples still to resolve, or the queries'
+        // light rays (stepped by tracer_walk / tracer_hit, the queries whose answer is known answered on
+        // the way).
+        int hits = 0;
+        int q0 = gQ_n;
+        vec3 part = vec3(0.0);
+        float share = remain / float(max(n_active, 1));
+        int k = 0;
+        int q = 0;
+        bool tracing = false;
+        int steps = 0;
+        Tracer t;
+        for (int job = 0; (sample_cell || flush) && job < CONFIG_AA_SAMPLES + AA_QUERIES * (CONFIG_MAX_STEPS + 2); ++job) {
+            bool eval = false;
+            vec4 ec = c;
+            Ray er = cr.r;
+            float eta = cr.t_in;
+            float etb = cr.t_out;
+            vec3 edir = sf.dir;
+            vec4 els = vec4(0.0, 0.0, 1.0, -1.0);
+            CellRay tcr;
+            if (sample_cell) {
+                while (k < CONFIG_AA_SAMPLES && done[k]) ++k;
+                if (k >= CONFIG_AA_SAMPLES) break;
+                vec2 o = u_aa_offsets[k];
+                er.o += o.x * duv.xy + o.y * duv.zw;
+                els = last_sub[k];
+                eval = true;
+            }
+#if VARIANT_SHADOWS
+            else {
+                while (!tracing && q < gQ_n) {
+                    float lit;
+                    if (aa_known(sf, q, lit)) {
+                        gQ_lit[q++] = lit;
+                    } else {
+                        t = tracer_begin(shadow_start(sf, gQ_pos[q]), u_h_top, -sf.lt, sf.kappa_l);
+                        tracing = true;
+                        steps = 0;
+                    }
+                }
+                if (!tracing) break;
+                if (steps <= CONFIG_MAX_STEPS && tracer_walk(t, tcr, ec)) {
+                    er = tcr.r;
+                    eta = tcr.t_in;
+                    etb = tcr.t_out;
+                    edir = t.w.dir;
+                    els = t.last_sub;
+                    eval = true;
+                } else {
+                    gQ_lit[q] = aa_verdict(t.tr, q);
+                    ++q;
+                    tracing = false;
                 }
             }
-            if (got < 0.0) {
-                // supersampling: the samples still to resolve, evaluated in this cell
-                int hits = 0;
-                int q0 = gQ_n;
-                vec3 part = vec3(0.0);
-                float share = remain / float(max(n_active, 1));
-                for (int k = 0; k < CONFIG_AA_SAMPLES; ++k) {
-                    if (done[k]) continue;
-                    vec2 o = u_aa_offsets[k];
-                    Ray rk = cr.r;
-                    rk.o += o.x * duv.xy + o.y * duv.zw;
-                    vec4 info;
-                    float th = cell_first_hit(c, rk, cr.t_in, cr.t_out, sf.dir, false, last_sub[k], info);
-                    if (th >= BIG) continue;
-                    vec3 pos = vec3(rk.o + th * rk.d, rk.hA + rk.hB * th);
+#endif
+            if (!eval) continue;
+            vec4 info;
+            float th = cell_first_hit(ec, er, eta, etb, edir, false, els, info);
+            if (sample_cell) {
+                last_sub[k] = els;
+                if (th < BIG) {
+                    vec3 pos = vec3(er.o + th * er.d, er.hA + er.hB * th);
 #if VARIANT_SHADOWS
                     aa_query(pos, info, -1.0);
 #else
@@ -672,42 +720,52 @@ DetailHit detail_aa(SurfaceFrame sf, vec4 duv) {
                     ++hits;
                     pick_offer(pick, share, pos, info);
                 }
-                if (hits > 0) {
+                ++k;
+            }
 #if VARIANT_SHADOWS
-                    gEv_w[gEv_n] = share;
-                    gEv_q0[gEv_n] = q0;
-                    gEv_q1[gEv_n] = gQ_n;
-                    ++gEv_n;
-#else
-                    acc += share * part;
-#endif
-                    remain *= float(n_active - hits) / float(n_active);
-                    n_active -= hits;
+            else {
+                t.last_sub = els;
+                tracer_hit(t, tcr, th, info);
+                ++steps;
+                if (t.done) {
+                    gQ_lit[q] = aa_verdict(t.tr, q);
+                    ++q;
+                    tracing = false;
                 }
+            }
+#endif
+        }
+        if (sample_cell) {
+            if (hits > 0) {
+#if VARIANT_SHADOWS
+                gEv_w[gEv_n] = share;
+                gEv_q0[gEv_n] = q0;
+                gEv_q1[gEv_n] = gQ_n;
+                ++gEv_n;
+#else
+                acc += share * part;
+#endif
+                remain *= float(n_active - hits) / float(n_active);
+                n_active -= hits;
             }
             walk_next(w, cr);  // (a cell with elements is inside the grid)
             ++it;
         }
-        walking = full;
-        if (!walking && reached && remain > 1e-4) {
-            // the base surface takes what is left
-            vec4 base = vec4(0.0, 0.0, 1.0, -1.0);
 #if VARIANT_SHADOWS
-            gEv_w[gEv_n] = remain;
-            gEv_q0[gEv_n] = gQ_n;
-            gEv_q1[gEv_n] = gQ_n + 1;
-            ++gEv_n;
-            aa_query(end_pos, base, -1.0);
-#else
-            acc += remain * shade_point(sf, end_pos, base, 1.0).color;
+        if (flush) aa_sum(sf, acc);
 #endif
-            pick_offer(pick, remain, end_pos, base);
-            remain = 0.0;
-        }
-#if VARIANT_SHADOWS
-        aa_flush(sf, acc);
-#endif
+        if (over) break;
     }
+#if !VARIANT_SHADOWS
+    if (reached && remain > 1e-4) {
+        // the base surface takes what is left (shaded after the loop: inside it, every lane would run it
+        // at every step)
+        vec4 base = vec4(0.0, 0.0, 1.0, -1.0);
+        acc += remain * shade_point(sf, end_pos, base, 1.0).color;
+        pick_offer(pick, remain, end_pos, base);
+        remain = 0.0;
+    }
+#endif
     DetailHit hit;
     hit.discard_fragment = false;
     if (pick.w < 0.0) {
