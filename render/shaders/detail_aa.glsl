@@ -506,13 +506,6 @@ DetailHit detail_aa(SurfaceFrame sf, vec4 duv) {
     pick.w = -1.0;
     pick.pos = vec3(sf.uv, u_h_top);
     pick.info = vec4(0.0, 0.0, 1.0, -1.0);
-    bool done[CONFIG_AA_SAMPLES];
-    vec4 last_sub[CONFIG_AA_SAMPLES];
-    for (int k = 0; k < CONFIG_AA_SAMPLES; ++k) {
-        done[k] = false;
-        last_sub[k] = vec4(0.0, 0.0, 1.0, -1.0);
-    }
-    int n_active = CONFIG_AA_SAMPLES;
     int regioned[AA_REGIONED] = int[AA_REGIONED](-1, -1, -1, -1);
     int n_regioned = 0;
     bool reached = false;     // the centre ray reached the base: what is left is the base surface
@@ -521,26 +514,30 @@ DetailHit detail_aa(SurfaceFrame sf, vec4 duv) {
     gEv_n = 0;
     gQ_n = 0;
 #endif
-    // Loops nested as the point-sampling trace's: the innermost walks on, cheaply, to the next cell whose
-    // element has to be resolved (an empty or already resolved cell's base plane is tested on the way); the
-    // outer one resolves it by region sampling, or supersamples it in the job loop, which also traces the
-    // queries' light rays when the walk is over or its lists are full (a flush). A SIMD group that masks
-    // branches (llvmpipe) runs a loop body for all its lanes until every lane is done: with one loop, every
-    // cell walked cost a resolution. The job loop holds the shader's one copy of the cell evaluation
-    // (cell_first_hit): a second one, for the light rays, cost llvmpipe a third of the frame even where no
-    // lane traced any.
+    // The walk resolves the cells its centre ray meets by region sampling; at the first cell that needs
+    // CSG it stops, and CONFIG_AA_SAMPLES rays spread over the footprint carry what is left, each traced
+    // on from that cell through the walk's cells as point sampling traces. Then the job loop traces those
+    // rays and every query's light ray, one cell evaluation a step: the shader's one copy of the cell
+    // evaluation (cell_first_hit), which on llvmpipe (a SIMD machine that masks branches) costs its frame
+    // wherever it sits in a loop, even where no lane runs it. The walk's loops are nested as the
+    // point-sampling trace's: the inner one walks on, cheaply, to the next cell whose element has to be
+    // resolved (an empty or already resolved cell's base plane is tested on the way); the outer one
+    // resolves it. The walk pauses for the job loop when its lists are full (once, normally; without
+    // shadows the colours are added in place and it never pauses).
     int it = 0;  // cells walked
-    for (int guard = 0; guard <= 2 * CONFIG_MAX_STEPS + 2; ++guard) {
-        CellRay cr;
-        vec4 c;
-        bool sample_cell = false;  // supersample cell c in the job loop
-        bool flush = false;        // trace the queries' light rays in the job loop, then add the events up
-        bool over = !(it < CONFIG_MAX_STEPS && remain > 1e-4);  // the walk is over
+    bool sample_cell = false;
+    for (int round = 0; round <= CONFIG_MAX_STEPS + 1; ++round) {
+        bool full = false;
+        while (!sample_cell && it < CONFIG_MAX_STEPS && remain > 1e-4) {
 #if VARIANT_SHADOWS
-        // room for this cell's event and the base's
-        flush = !over && (gEv_n + 2 > AA_EVENTS || gQ_n + CONFIG_AA_SAMPLES + 1 > AA_QUERIES);
+            // room for this cell's event and the base's (or the samples')
+            if (gEv_n + 2 > AA_EVENTS || gQ_n + CONFIG_AA_SAMPLES + 1 > AA_QUERIES) {
+                full = true;
+                break;
+            }
 #endif
-        if (!over && !flush) {
+            CellRay cr;
+            vec4 c;
             bool resolve = false;
             bool isolated = false;
             int rec = -1;
@@ -576,8 +573,8 @@ DetailHit detail_aa(SurfaceFrame sf, vec4 duv) {
                 if (!cr.inside) break;
                 walk_next(w, cr);
             }
-            over = !resolve;
-            if (resolve && !isolated) {
+            if (!resolve) break;
+            if (!isolated) {
                 // a cell of several elements may hold one feature for this footprint: region-sampled
                 // as an isolated cell; none: the base plane, as an empty cell
                 int one = footprint_single(sf, c, cr, duv);
@@ -589,183 +586,147 @@ DetailHit detail_aa(SurfaceFrame sf, vec4 duv) {
                         if (base_crossing(sf, cr, pos)) {
                             reached = true;
                             end_pos = pos;
-                            over = true;
-                        } else {
-                            walk_next(w, cr);
-                            ++it;
-                            continue;
+                            break;
                         }
+                        walk_next(w, cr);
+                        ++it;
+                        continue;
                     }
                     isolated = true;
                     rec = one;
                 }
             }
-            if (!over) {
-                float got = -1.0;
-                // (an element region-sampled once per pixel: with the list of them full, supersampled)
-                if (isolated && n_regioned < AA_REGIONED) {
-                    vec3 part = vec3(0.0);
-                    vec3 part0 = vec3(0.0);
-                    vec4 ext;
-                    got = region_sample(sf, rec, cr, duv, part, part0, pick, ext);
-                    if (got >= 0.0) {
+            float got = -1.0;
+            // (an element region-sampled once per pixel: with the list of them full, supersampled)
+            if (isolated && n_regioned < AA_REGIONED) {
+                vec3 part = vec3(0.0);
+                vec3 part0 = vec3(0.0);
+                vec4 ext;
+                got = region_sample(sf, rec, cr, duv, part, part0, pick, ext);
+                if (got >= 0.0) {
 #if VARIANT_SHADOWS
-                        gEv_w[gEv_n] = remain;
-                        gEv_c1[gEv_n] = part;
-                        gEv_c0[gEv_n] = part0;
-                        gEv_q0[gEv_n] = ext.w >= 0.0 ? gQ_n : -1;
-                        gEv_q1[gEv_n] = -1;
-                        ++gEv_n;
-                        if (ext.w >= 0.0) aa_query(ext.xyz, vec4(0.0, 0.0, 0.0, float(rec)), ext.w);
+                    gEv_w[gEv_n] = remain;
+                    gEv_c1[gEv_n] = part;
+                    gEv_c0[gEv_n] = part0;
+                    gEv_q0[gEv_n] = ext.w >= 0.0 ? gQ_n : -1;
+                    gEv_q1[gEv_n] = -1;
+                    ++gEv_n;
+                    if (ext.w >= 0.0) aa_query(ext.xyz, vec4(0.0, 0.0, 0.0, float(rec)), ext.w);
 #else
-                        acc += remain * part;  // (no shadows: nothing to trace, added in place)
+                    acc += remain * part;  // (no shadows: nothing to trace, added in place)
 #endif
-                        remain *= max(1.0 - got, 0.0);
-                        regioned[n_regioned++] = rec;
-                        walk_next(w, cr);  // (a cell with elements is inside the grid)
-                        ++it;
-                        continue;
-                    }
+                    remain *= max(1.0 - got, 0.0);
+                    regioned[n_regioned++] = rec;
                 }
-                sample_cell = true;
             }
+            if (got < 0.0) {
+                sample_cell = true;  // (the walk stays at this cell: the samples start in it)
+                break;
+            }
+            walk_next(w, cr);  // (a cell with elements is inside the grid)
+            ++it;
         }
-        if (over) {
+        bool over = !full;
+        if (over && !sample_cell && reached && remain > 1e-4) {
+            // the base surface takes what is left
+            vec4 base = vec4(0.0, 0.0, 1.0, -1.0);
 #if VARIANT_SHADOWS
-            // the base surface takes what is left (its query traced in this last flush)
-            if (reached && remain > 1e-4) {
-                vec4 base = vec4(0.0, 0.0, 1.0, -1.0);
-                gEv_w[gEv_n] = remain;
-                gEv_q0[gEv_n] = gQ_n;
-                gEv_q1[gEv_n] = gQ_n + 1;
-                ++gEv_n;
-                aa_query(end_pos, base, -1.0);
-                pick_offer(pick, remain, end_pos, base);
-                remain = 0.0;
-            }
-            flush = true;
+            gEv_w[gEv_n] = remain;
+            gEv_q0[gEv_n] = gQ_n;
+            gEv_q1[gEv_n] = gQ_n + 1;
+            ++gEv_n;
+            aa_query(end_pos, base, -1.0);
 #else
-            break;
+            acc += remain * shade_point(sf, end_pos, base, 1.0).color;
 #endif
+            pick_offer(pick, remain, end_pos, base);
+            remain = 0.0;
         }
-        // The jobs, one cell evaluation each: the cell's supersamples still to resolve, or the queries'
-        // light rays (stepped by tracer_walk / tracer_hit, the queries whose answer is known answered on
-        // the way).
+        // The jobs, one cell evaluation a step: the samples' rays (sample k: the walk's ray moved by its
+        // offset, walked from the walk's cell on), then every query's light ray (the queries whose answer
+        // is known answered on the way).
+        int k = 0;
         int hits = 0;
         int q0 = gQ_n;
+        float share = remain / float(CONFIG_AA_SAMPLES);
         vec3 part = vec3(0.0);
-        float share = remain / float(max(n_active, 1));
-        int k = 0;
         int q = 0;
         bool tracing = false;
         int steps = 0;
         Tracer t;
-        for (int job = 0; (sample_cell || flush) && job < CONFIG_AA_SAMPLES + AA_QUERIES * (CONFIG_MAX_STEPS + 2); ++job) {
-            bool eval = false;
-            vec4 ec = c;
-            Ray er = cr.r;
-            float eta = cr.t_in;
-            float etb = cr.t_out;
-            vec3 edir = sf.dir;
-            vec4 els = vec4(0.0, 0.0, 1.0, -1.0);
-            CellRay tcr;
-            if (sample_cell) {
-                while (k < CONFIG_AA_SAMPLES && done[k]) ++k;
-                if (k >= CONFIG_AA_SAMPLES) break;
-                vec2 o = u_aa_offsets[k];
-                er.o += o.x * duv.xy + o.y * duv.zw;
-                els = last_sub[k];
-                eval = true;
-            }
-#if VARIANT_SHADOWS
-            else {
-                while (!tracing && q < gQ_n) {
-                    float lit;
-                    if (aa_known(sf, q, lit)) {
-                        gQ_lit[q++] = lit;
-                    } else {
-                        t = tracer_begin(shadow_start(sf, gQ_pos[q]), u_h_top, -sf.lt, sf.kappa_l);
-                        tracing = true;
-                        steps = 0;
-                    }
-                }
-                if (!tracing) break;
-                if (steps <= CONFIG_MAX_STEPS && tracer_walk(t, tcr, ec)) {
-                    er = tcr.r;
-                    eta = tcr.t_in;
-                    etb = tcr.t_out;
-                    edir = t.w.dir;
-                    els = t.last_sub;
-                    eval = true;
+        for (int job = 0; job < (CONFIG_AA_SAMPLES + AA_QUERIES) * (CONFIG_MAX_STEPS + 2); ++job) {
+            bool sampling = sample_cell && k < CONFIG_AA_SAMPLES;
+            if (!tracing) {
+                if (sampling) {
+                    vec2 o = u_aa_offsets[k];
+                    t = tracer_begin(w.uv0, w.h0, w.dir, w.kappa);
+                    t.w = w;
+                    t.w.uv0 += o.x * duv.xy + o.y * duv.zw;
+                    t.it = it;
+                    tracing = true;
+                    steps = 0;
                 } else {
-                    gQ_lit[q] = aa_verdict(t.tr, q);
-                    ++q;
-                    tracing = false;
+#if VARIANT_SHADOWS
+                    while (!tracing && q < gQ_n) {
+                        float lit;
+                        if (aa_known(sf, q, lit)) {
+                            gQ_lit[q++] = lit;
+                        } else {
+                            t = tracer_begin(shadow_start(sf, gQ_pos[q]), u_h_top, -sf.lt, sf.kappa_l);
+                            tracing = true;
+                            steps = 0;
+                        }
+                    }
+#endif
+                    if (!tracing) break;
                 }
             }
-#endif
-            if (!eval) continue;
-            vec4 info;
-            float th = cell_first_hit(ec, er, eta, etb, edir, false, els, info);
-            if (sample_cell) {
-                last_sub[k] = els;
-                if (th < BIG) {
-                    vec3 pos = vec3(er.o + th * er.d, er.hA + er.hB * th);
+            CellRay tcr;
+            vec4 tc;
+            if (steps <= CONFIG_MAX_STEPS && tracer_walk(t, tcr, tc)) {
+                vec4 info;
+                float th = cell_first_hit(tc, tcr.r, tcr.t_in, tcr.t_out, t.w.dir, false, t.last_sub, info);
+                tracer_hit(t, tcr, th, info);
+                ++steps;
+                if (!t.done) continue;
+            }
+            // the trace is over
+            if (sampling) {
+                if (t.tr.found) {
 #if VARIANT_SHADOWS
-                    aa_query(pos, info, -1.0);
+                    aa_query(t.tr.pos, t.tr.info, -1.0);
 #else
-                    part += shade_point(sf, pos, info, 1.0).color;
+                    part += shade_point(sf, t.tr.pos, t.tr.info, 1.0).color;
 #endif
-                    done[k] = true;
                     ++hits;
-                    pick_offer(pick, share, pos, info);
+                    pick_offer(pick, share, t.tr.pos, t.tr.info);
                 }
                 ++k;
             }
 #if VARIANT_SHADOWS
             else {
-                t.last_sub = els;
-                tracer_hit(t, tcr, th, info);
-                ++steps;
-                if (t.done) {
-                    gQ_lit[q] = aa_verdict(t.tr, q);
-                    ++q;
-                    tracing = false;
-                }
+                gQ_lit[q] = aa_verdict(t.tr, q);
+                ++q;
             }
 #endif
+            tracing = false;
         }
-        if (sample_cell) {
-            if (hits > 0) {
+        if (sample_cell && hits > 0) {
 #if VARIANT_SHADOWS
-                gEv_w[gEv_n] = share;
-                gEv_q0[gEv_n] = q0;
-                gEv_q1[gEv_n] = gQ_n;
-                ++gEv_n;
+            gEv_w[gEv_n] = share;
+            gEv_q0[gEv_n] = q0;
+            gEv_q1[gEv_n] = q0 + hits;
+            ++gEv_n;
 #else
-                acc += share * part;
+            acc += share * part;
 #endif
-                remain *= float(n_active - hits) / float(n_active);
-                n_active -= hits;
-            }
-            walk_next(w, cr);  // (a cell with elements is inside the grid)
-            ++it;
+            remain *= float(CONFIG_AA_SAMPLES - hits) / float(CONFIG_AA_SAMPLES);
         }
 #if VARIANT_SHADOWS
-        if (flush) aa_sum(sf, acc);
+        aa_sum(sf, acc);
 #endif
         if (over) break;
     }
-#if !VARIANT_SHADOWS
-    if (reached && remain > 1e-4) {
-        // the base surface takes what is left (shaded after the loop: inside it, every lane would run it
-        // at every step)
-        vec4 base = vec4(0.0, 0.0, 1.0, -1.0);
-        acc += remain * shade_point(sf, end_pos, base, 1.0).color;
-        pick_offer(pick, remain, end_pos, base);
-        remain = 0.0;
-    }
-#endif
     DetailHit hit;
     hit.discard_fragment = false;
     if (pick.w < 0.0) {
