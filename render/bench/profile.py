@@ -65,7 +65,7 @@ class ProfileConfig:
 
     @classmethod
     def quick(cls) -> ProfileConfig:
-        return cls(size=128, views={"close": (20.0, 55.0, 0.55), "middle": (30.0, 40.0, 1.5)}, frames=7, warmup=1)
+        return cls(size=128, views={"close": (20.0, 55.0, 0.55), "middle": (30.0, 40.0, 1.5)}, frames=15, warmup=1)
 
     @classmethod
     def tiny(cls) -> ProfileConfig:
