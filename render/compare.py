@@ -23,6 +23,7 @@ The reference is the path shader at ``reference_samples`` (64) samples per pixel
 from __future__ import annotations
 
 import re
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -35,7 +36,7 @@ from .baselines.relief import ReliefMaps, ReliefOptions, ReliefRenderer, relief_
 from .camera import Camera
 from .image import linear_to_srgb
 from .mesh import MeshData
-from .renderer import Renderer, RenderOptions
+from .renderer import Renderer, RenderOptions, subpixel_offsets
 
 DEFAULT_RELIEF = 512
 DEFAULT_GEOMETRY = 256
@@ -194,6 +195,28 @@ class MethodSet:
                             frames=max(frames, 1), warmup=warmup, options=RenderOptions(shadows=self.shadows))
         return Result(spec.name, g.color, g.ms, g.nbytes, notes=f"{g.triangles} triangles",
                       extra={"triangles": g.triangles, "mesh_bytes": g.nbytes})
+
+    def frame_draw(self, spec: MethodSpec, camera: Camera, light: tuple[float, float]) -> Callable[[], None] | None:
+        """One frame of ``spec`` as ``run`` times it, a callable for ``time_interleaved`` (None: the geometry
+        baseline, which times itself). It sets its scene first, since methods can share a renderer."""
+        if spec.kind == "path":
+            passes = 1 if spec.aa else spec.samples
+            r = self.path_renderer(spec.aa, spec.samples if spec.aa and spec.samples > 1 else DEFAULT_AA_SAMPLES)
+            offsets = subpixel_offsets(passes) if passes > 1 else [(0.0, 0.0)]
+
+            def frame() -> None:
+                for jitter in offsets:
+                    r.set_scene(camera, light, jitter)
+                    r.draw()
+            return frame
+        if spec.kind == "relief":
+            rr = self.relief_renderer(spec.resolution, spec.fsaa)
+
+            def frame() -> None:
+                rr.set_scene(camera, light)
+                rr.draw()
+            return frame
+        return None
 
     def release(self) -> None:
         for r in (*self._path.values(), *self._relief.values()):

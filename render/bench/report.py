@@ -182,8 +182,10 @@ def write_markdown(results: dict, dest: Path) -> None:
         "",
         f"- GL renderer: `{results['gl_renderer']}` (GL {results['gl_version']}), {results['cpus']} CPUs, "
         f"{results['machine']}; {results['date']}; {results['seconds']} s in all",
-        f"- preset `{cfg['preset']}`: {cfg['size']}² images; times are medians of {cfg['frames']} frames after "
-        f"{cfg['warmup']} warm-up, `ctx.finish()` around each; every ratio is between methods of this run",
+        f"- preset `{cfg['preset']}`: {cfg['size']}² images; times are medians of {cfg['frames']} rounds after "
+        f"{cfg['warmup']} warm-up, a round drawing every path and relief method of the view once in turn "
+        "(the geometry baseline timed on its own), `ctx.finish()` around each; every ratio is between "
+        "methods of this run",
         f"- reference: the path shader at {cfg['reference_samples']} stratified samples per pixel; error = mean "
         "FLIP (LDR, sRGB, 67 ppd) and PSNR of the sRGB images",
         f"- relief mapping: {cfg['resolutions']} maps rasterized from the exact geometry "

@@ -49,7 +49,7 @@ from ..compare import MethodSet, MethodSpec, flip_error, psnr
 from ..context import get_context, gl_renderer
 from ..detail import as_detail, find_sidecar
 from ..mesh import MeshData, load_mesh
-from ..renderer import Renderer, RenderOptions
+from ..renderer import Renderer, RenderOptions, time_interleaved
 
 SAMPLES = Path(__file__).resolve().parents[2] / "samples"
 DEFAULT_SCENES = ("bricks.paths.json", "crossing.paths.json", "curve.paths.json", "letters.paths.json")
@@ -206,14 +206,28 @@ def run_bench(scenes: list[str | Path], cfg: BenchConfig, out_dir: str | Path,
             cam = orbit_camera(sc.mesh.centre, sc.mesh.radius, view, DEFAULT_FOV, size)
             ref = methods.reference(cam, LIGHT, cfg.reference_samples)
             done = []
+            # every method's image first; then the path and relief methods timed in rounds, each once a
+            # round (time_interleaved: a drift of the machine's speed slows them all alike); the geometry
+            # baseline times itself
+            ran = []
             for spec in specs:
                 try:
-                    res = methods.run(spec, cam, LIGHT, frames=cfg.frames, warmup=cfg.warmup)
+                    draw = methods.frame_draw(spec, cam, LIGHT)
+                    res = methods.run(spec, cam, LIGHT, frames=0 if draw is not None else cfg.frames,
+                                      warmup=cfg.warmup)
                 except Exception as exc:  # the geometry baseline may be unavailable: say so and go on
                     line = f"{spec.name}: {' '.join(str(exc).split())}"
                     if line not in results["skipped"]:
                         results["skipped"].append(line)
                     continue
+                ran.append((spec, res, draw))
+            if cfg.frames > 0:
+                timed = time_interleaved(get_context(), {spec.name: d for spec, _, d in ran if d is not None},
+                                         cfg.frames, cfg.warmup)
+                for spec, res, _ in ran:
+                    if spec.name in timed:
+                        res.ms = timed[spec.name].ms_per_frame
+            for spec, res, _ in ran:
                 res.flip, res.flip_map = flip_error(ref.color, res.color)
                 done.append(res)
                 results["accuracy"].append({
