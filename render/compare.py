@@ -165,14 +165,18 @@ class MethodSet:
         frame = self.path_renderer(False).render(camera, light, samples=samples)
         return Result(f"reference (path {samples} spp)", frame.color[..., :3].copy(), None, self.detail_bytes)
 
+    def _path_method(self, spec: MethodSpec) -> tuple[Renderer, int]:
+        """A path method's renderer and its draws a frame: --aa one draw, its supersamples in the shader;
+        else ``samples`` stratified draws."""
+        r = self.path_renderer(spec.aa, spec.samples if spec.aa and spec.samples > 1 else DEFAULT_AA_SAMPLES)
+        return r, 1 if spec.aa else spec.samples
+
     def run(self, spec: MethodSpec, camera: Camera, light: tuple[float, float], frames: int = 3,
             warmup: int = 0) -> Result:
         """Render one method's image, then (when ``frames`` > 0) time ``frames`` more draws after ``warmup``
         untimed ones (the image itself is drawn first, so no warm-up is needed by default)."""
         if spec.kind == "path":
-            # --aa: one draw, its supersamples in the shader; else `samples` stratified draws
-            passes = 1 if spec.aa else spec.samples
-            r = self.path_renderer(spec.aa, spec.samples if spec.aa and spec.samples > 1 else DEFAULT_AA_SAMPLES)
+            r, passes = self._path_method(spec)
             color = r.render(camera, light, samples=passes).color[..., :3].copy()
             ms = r.time(camera, light, frames=frames, warmup=warmup,
                         samples_per_pixel=passes).ms_per_frame if frames > 0 else None
@@ -200,8 +204,7 @@ class MethodSet:
         """One frame of ``spec`` as ``run`` times it, a callable for ``time_interleaved`` (None: the geometry
         baseline, which times itself). It sets its scene first, since methods can share a renderer."""
         if spec.kind == "path":
-            passes = 1 if spec.aa else spec.samples
-            r = self.path_renderer(spec.aa, spec.samples if spec.aa and spec.samples > 1 else DEFAULT_AA_SAMPLES)
+            r, passes = self._path_method(spec)
             offsets = subpixel_offsets(passes) if passes > 1 else [(0.0, 0.0)]
 
             def frame() -> None:

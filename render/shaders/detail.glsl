@@ -506,17 +506,22 @@ struct Tracer {
     Trace tr;      // the result once done
 };
 
-Tracer tracer_begin(vec2 uv0, float h0, vec3 dir, float kappa_dir) {
+// A trace that goes on with walk w, it cells already walked (--aa's supersamples start in its walk's cell).
+Tracer tracer_on(Walk w, int it) {
     Tracer t;
     t.tr.found = false;
-    t.tr.t = 0.0;
-    t.tr.pos = vec3(uv0, h0);
+    t.tr.t = w.t_in;
+    t.tr.pos = vec3(w.uv0, w.h0);
     t.tr.info = vec4(0.0, 0.0, 1.0, -1.0);
-    t.w = walk_begin(uv0, h0, dir, kappa_dir);
+    t.w = w;
     t.last_sub = vec4(0.0, 0.0, 1.0, -1.0);
-    t.it = 0;
+    t.it = it;
     t.done = false;
     return t;
+}
+
+Tracer tracer_begin(vec2 uv0, float h0, vec3 dir, float kappa_dir) {
+    return tracer_on(walk_begin(uv0, h0, dir, kappa_dir), 0);
 }
 
 // Walk on to the next cell with elements that the ray reaches: true with that cell (cr, c) when it is to

@@ -659,10 +659,9 @@ DetailHit detail_aa(SurfaceFrame sf, vec4 duv) {
             if (!tracing) {
                 if (sampling) {
                     vec2 o = u_aa_offsets[k];
-                    t = tracer_begin(w.uv0, w.h0, w.dir, w.kappa);
-                    t.w = w;
-                    t.w.uv0 += o.x * duv.xy + o.y * duv.zw;
-                    t.it = it;
+                    Walk wk = w;
+                    wk.uv0 += o.x * duv.xy + o.y * duv.zw;
+                    t = tracer_on(wk, it);
                     tracing = true;
                     steps = 0;
                 } else {
