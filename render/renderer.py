@@ -8,7 +8,8 @@ still shades once per pixel, at its centre; a cheap pass draws the mesh's UV and
 multisampled target (and at the pixel centres), and ``shaders/resolve.glsl`` gives each covered sample the
 colour of the pixel centre on its surface and UV chart (its own, or a neighbour's across an outline or a
 chart edge), so outlines and chart edges are box-filtered over the samples while pixels inside a chart
-keep their colour; the AOVs are one centre's, never averaged.
+keep their colour; the AOVs are one centre's, never averaged. The resolve runs over the mesh's box on
+screen (:func:`screen_box`) only: a far view's mesh covers a small part of the window.
 """
 
 from __future__ import annotations
@@ -87,6 +88,22 @@ def read_frame(fbo: moderngl.Framebuffer, size: tuple[int, int], background) -> 
     color[..., 3] = np.where(empty, 0.0, np.clip(hit[..., 3], 0.0, 1.0))
     hit[empty] = (0.0, 0.0, -2.0, 0.0)
     return Frame(color, hit, normal, tnormal)
+
+
+def screen_box(positions: np.ndarray, view_projection: np.ndarray, size: tuple[int, int]) -> tuple[int, int, int, int]:
+    """The window-space box ``(x, y, width, height)`` (GL's: y up, in pixels) holding every pixel that a
+    mesh with these vertices can cover through ``view_projection``, a pixel wider on each side; the whole
+    window when a vertex is at or behind the camera's plane (its projection is not bounded)."""
+    w, h = size
+    clip = np.c_[positions.astype(np.float64), np.ones(len(positions))] @ np.asarray(view_projection, np.float64).T
+    if not len(clip) or (clip[:, 3] <= 1e-9).any():
+        return (0, 0, w, h)
+    ndc = clip[:, :2] / clip[:, 3:4]
+    lo = np.floor((ndc.min(0) + 1.0) * 0.5 * (w, h)) - 1
+    hi = np.ceil((ndc.max(0) + 1.0) * 0.5 * (w, h)) + 1
+    x0, y0 = (int(v) for v in np.clip(lo, 0, (w, h)))
+    x1, y1 = (int(v) for v in np.clip(hi, 0, (w, h)))
+    return (x0, y0, max(x1 - x0, 0), max(y1 - y0, 0))
 
 
 def set_uniform(program: moderngl.Program, name: str, value: object) -> None:
@@ -275,6 +292,7 @@ class Renderer(ProgramOwner):
         if self.msaa:
             self._coverage["u_view_projection"].write(np.asarray(vp, dtype=np.float32).T.copy().tobytes())
             self._resolve["u_near_far"].value = (float(camera.near), float(camera.far))
+            self._resolve_box = screen_box(self.mesh.positions, vp, self.size)
         m = self.base_material
         self._set("u_base_diffuse", tuple(m.diffuse))
         self._set("u_base_specular", tuple(m.specular))
@@ -302,11 +320,16 @@ class Renderer(ProgramOwner):
                 target.use()
                 target.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
                 self._coverage_vao.render(moderngl.TRIANGLES)
+            # the resolve runs only over the mesh's box on screen: what lies outside is left cleared (no
+            # coverage), which read_frame turns into the background as the resolve would
             self.fbo.use()
+            self.fbo.clear(0.0, 0.0, 0.0, 0.0)
             self.ctx.disable(moderngl.DEPTH_TEST)
             for k, tex in enumerate(self._resolve_inputs):
                 tex.use(location=k)
+            self.ctx.scissor = self._resolve_box
             self._resolve_vao.render(moderngl.TRIANGLES, vertices=3)
+            self.ctx.scissor = None
 
     def read(self) -> Frame:
         return read_frame(self.fbo, self.size, self.options.background)

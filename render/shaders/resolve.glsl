@@ -65,6 +65,19 @@ float slope(bool c0, float z0, bool ca, float za, bool cb, float zb) {
 
 void main() {
     ivec2 p = ivec2(gl_FragCoord.xy);
+    // a pixel none of whose samples the mesh covers is background, as the full resolve below would make
+    // it: decided from the sample depths alone (a far view's mesh covers few of the screen's pixels)
+    bool any_covered = false;
+    for (int s = 0; s < RESOLVE_SAMPLES; ++s) any_covered = any_covered || texelFetch(u_sample_depth, p, s).r < 1.0;
+    if (!any_covered) {
+        o_color = vec4(u_background, 0.0);
+#if RESOLVE_AOVS
+        o_hit = vec4(0.0);
+        o_normal = vec4(0.0);
+        o_tnormal = vec4(0.0);
+#endif
+        return;
+    }
     ivec2 size = textureSize(u_color, 0);
     bool covered[9];
     float depth[9];

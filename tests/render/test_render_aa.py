@@ -351,3 +351,41 @@ def test_msaa_refuses_sample_counts_the_gl_does_not_take(ctx, msaa):
     mesh = load_mesh(PLANE)
     with pytest.raises(UsageError, match="msaa"):
         Renderer(mesh, (8, 8), None, RenderOptions(msaa=msaa), ctx=ctx)
+
+
+@pytest.mark.parametrize("view", [(30.0, 35.0, 8.0), (200.0, 20.0, 3.0)])
+def test_msaa_resolve_over_the_mesh_box_gives_the_whole_window_pixels(ctx, bricks, view):
+    """The resolve runs over the mesh's box on screen only; outside it the frame is background, as the
+    full-window resolve makes it, bit for bit."""
+    mesh, detail = bricks
+    size = (48, 40)
+    cam = orbit_camera(mesh.centre, mesh.radius, view, 35.0, size)
+    r = Renderer(mesh, size, detail, RenderOptions(aa=True), ctx=ctx)
+    boxed = r.render(cam, LIGHT)
+    x, y, w, h = r._resolve_box
+    assert 0 < w * h < 0.6 * size[0] * size[1]  # a box smaller than the window
+    covered = np.argwhere(boxed.color[..., 3] > 0.0)  # rows top first; the box's y is GL's, bottom up
+    assert covered.size and (covered[:, 1] >= x).all() and (covered[:, 1] < x + w).all()
+    assert ((size[1] - 1 - covered[:, 0]) >= y).all() and ((size[1] - 1 - covered[:, 0]) < y + h).all()
+    full_scene = r.set_scene
+
+    def whole_window(*args, **kwargs):
+        full_scene(*args, **kwargs)
+        r._resolve_box = (0, 0, *size)
+
+    r.set_scene = whole_window
+    full = r.render(cam, LIGHT)
+    r.release()
+    for name in ("color", "hit", "normal", "tnormal"):
+        np.testing.assert_array_equal(getattr(boxed, name), getattr(full, name))
+
+
+def test_screen_box_is_the_window_for_a_vertex_behind_the_camera():
+    from path_detail.render.renderer import screen_box
+
+    vp = np.eye(4)
+    vp[3] = (0.0, 0.0, 1.0, 0.0)  # w = z
+    inside = np.array([[0.0, 0.0, 1.0], [0.5, 0.25, 1.0]])
+    assert screen_box(inside, vp, (40, 20)) == (19, 9, 12, 5)  # x 20..30, y 10..12.5 px, a pixel wider
+    behind = np.vstack([inside, [[0.0, 0.0, -1.0]]])
+    assert screen_box(behind, vp, (40, 20)) == (0, 0, 40, 20)
