@@ -62,3 +62,26 @@ def test_bench_missing_scene_is_one_line(tmp_path):
     res = CliRunner().invoke(app, ["bench", str(tmp_path / "nope.paths.json"), "--tiny", "-o", str(tmp_path)])
     assert res.exit_code == 2
     assert "no such scene file" in res.output
+
+
+def test_bench_aa_draws_what_render_aa_draws(tmp_path, monkeypatch):
+    """The bench's --aa reads the far-view pyramid that ``render --aa`` builds for the same source, so
+    its time and error are of the image a user gets (far views blend the pyramid in)."""
+    import numpy as np
+
+    from path_detail.render.bench.suite import load_bench_scene
+    from path_detail.render.camera import orbit_camera
+    from path_detail.render.context import get_context
+    from path_detail.render.detail import load_detail
+    from path_detail.render.renderer import Renderer, RenderOptions
+
+    monkeypatch.setenv("PATH_DETAIL_CACHE", str(tmp_path))
+    sc = load_bench_scene(SAMPLES / "bricks.paths.json")
+    cam = orbit_camera(sc.mesh.centre, sc.mesh.radius, (30.0, 35.0, 8.0), 35.0, (40, 40))
+    frames, ctx = [], get_context()
+    for detail in (sc.detail(), load_detail(SAMPLES / "bricks.paths.json")):
+        r = Renderer(sc.mesh, (40, 40), detail, RenderOptions(aa=True), ctx=ctx)
+        assert r.defines.get("VARIANT_FAR") == 1
+        frames.append(r.render(cam, (60.0, 50.0)))
+        r.release()
+    np.testing.assert_array_equal(frames[0].color, frames[1].color)

@@ -32,7 +32,6 @@ from path_detail.encode.tolerances import BENCH_VIEWS, DEFAULT_FOV
 from ..camera import orbit_camera
 from ..compare import MethodSet
 from ..context import get_context, gl_renderer
-from ..detail import as_detail
 from ..renderer import Renderer, RenderOptions, time_interleaved
 from .suite import DEFAULT_SCENES, LIGHT, SAMPLES, load_bench_scene
 
@@ -87,7 +86,7 @@ def run_profile(scenes: list[str | Path], cfg: ProfileConfig, out_dir: str | Pat
                      "stages": [s[0] for s in STAGES], "rows": []}
     total = len(loaded) * len(cfg.views)
     for sc in loaded:
-        detail = as_detail(sc.encoded.encoded, sc.name)
+        detail = sc.detail()
         renderers = {label: Renderer(sc.mesh, size, detail, RenderOptions(**opts), ctx=ctx)
                      for label, opts in (*STAGES, *EXTRA)}
         methods = MethodSet(sc.mesh, sc.scene, detail, size) if cfg.relief else None

@@ -47,7 +47,7 @@ from ..baselines.relief import mip_chain_texels
 from ..camera import orbit_camera
 from ..compare import MethodSet, MethodSpec, flip_error, psnr
 from ..context import get_context, gl_renderer
-from ..detail import as_detail, find_sidecar
+from ..detail import Detail, as_detail, find_sidecar, load_detail
 from ..mesh import MeshData, load_mesh
 from ..renderer import Renderer, RenderOptions, time_interleaved
 
@@ -96,8 +96,11 @@ class BenchConfig:
 
 @dataclass
 class Scene:
-    """One bench scene: its name, mesh, parsed paths scene and encoding; ``on_plane`` when the mesh is
-    ``samples/plane.obj`` (the only mesh the exact CPU method marches)."""
+    """One bench scene: its name, mesh, parsed paths scene and encoding (grid and data: what the encode
+    time and the memory figures are of); ``on_plane`` when the mesh is ``samples/plane.obj`` (the only
+    mesh the exact CPU method marches). ``drawn``: the detail the methods draw, loaded as ``render``
+    loads the source (``load_detail``, with the far-view pyramid that ``render --aa`` builds), so the
+    bench times and measures the images a user gets."""
 
     name: str
     source: str
@@ -106,6 +109,12 @@ class Scene:
     encoded: object
     encode_seconds: float
     on_plane: bool = False
+    drawn: Detail | None = None
+
+    def detail(self) -> Detail:
+        """The detail every method draws (point sampling never uploads the pyramid; ``MethodSet`` counts
+        its bytes for the methods that read it)."""
+        return self.drawn if self.drawn is not None else as_detail(self.encoded.encoded, self.name)
 
 
 def load_bench_scene(path: str | Path, plane: Path | None = None) -> Scene:
@@ -137,7 +146,10 @@ def load_bench_scene(path: str | Path, plane: Path | None = None) -> Scene:
     stem = detail_path.name.split(".")[0]
     label = stem if detail_path == path else f"{path.stem}+{stem}"
     on_plane = mesh_path.resolve() == (SAMPLES / "plane.obj").resolve()
-    return Scene(label, str(path), mesh, scene, res, statistics.median(times), on_plane)
+    # what render draws, with the pyramid render --aa builds (untimed: the encode time above is that of
+    # the grid and data, as `encode` without --far)
+    drawn = load_detail(detail_path, far=True)
+    return Scene(label, str(path), mesh, scene, res, statistics.median(times), on_plane, drawn)
 
 
 def _specs(cfg: BenchConfig) -> list[MethodSpec]:
@@ -184,7 +196,7 @@ def run_bench(scenes: list[str | Path], cfg: BenchConfig, out_dir: str | Path,
             progress(text, steps_total)
 
     for sc in loaded:
-        detail = as_detail(sc.encoded.encoded, sc.name)
+        detail = sc.detail()
         rep = sc.encoded.report()
         entry = {"name": sc.name, "source": sc.source, "mesh": Path(sc.mesh.source).name,
                  "triangles": int(len(sc.mesh.faces)), "encode_seconds": sc.encode_seconds,
