@@ -493,12 +493,8 @@ void aa_sum(SurfaceFrame sf, inout vec3 acc) {
     gQ_n = 0;
 }
 
-// The antialiased colour of the fragment; the AOVs are those of its largest contribution.
-DetailHit detail_aa(SurfaceFrame sf, vec4 duv) {
-#if VARIANT_FAR
-    float far_w = far_weight(duv);
-    if (far_w >= 1.0) return detail_far(sf, duv);
-#endif
+// The antialiased colour of the fragment from the walk; the AOVs are those of its largest contribution.
+DetailHit detail_aa_exact(SurfaceFrame sf, vec4 duv) {
     Walk w = walk_begin(sf.uv, u_h_top, sf.dir, sf.kappa_dir);
     float remain = 1.0;       // the share of the footprint still to cover
     vec3 acc = vec3(0.0);
@@ -734,8 +730,27 @@ DetailHit detail_aa(SurfaceFrame sf, vec4 duv) {
     }
     hit = shade_point(sf, pick.pos, pick.info, 1.0);
     hit.color = acc / max(1.0 - remain, 1e-6);
-#if VARIANT_FAR
-    if (far_w > 0.0) hit.color = mix(hit.color, detail_far(sf, duv).color, far_w);
-#endif
     return hit;
+}
+
+// The antialiased colour of the fragment: the walk's, and where the footprint is wide the far-view
+// pyramid's blended in (all of it from far_weight 1 on, where the walk is skipped). detail_far has one
+// call: on llvmpipe a second inlined copy costs its time even where no lane runs it.
+DetailHit detail_aa(SurfaceFrame sf, vec4 duv) {
+#if VARIANT_FAR
+    float far_w = far_weight(duv);
+    DetailHit hit;
+    if (far_w < 1.0) {
+        hit = detail_aa_exact(sf, duv);
+        if (hit.discard_fragment) return hit;
+    }
+    if (far_w > 0.0) {
+        DetailHit far = detail_far(sf, duv);
+        if (far_w >= 1.0) hit = far;
+        else hit.color = mix(hit.color, far.color, far_w);
+    }
+    return hit;
+#else
+    return detail_aa_exact(sf, duv);
+#endif
 }
