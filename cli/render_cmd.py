@@ -154,7 +154,7 @@ def render(
     if from_material is not None:
         detail_text = from_material
     uv_text = "from the file" if mesh.uv_source == "file" else f"xatlas, {mesh.charts} charts"
-    defines = renderer.defines
+    defines = renderer.drawn_defines  # the variant the view was drawn with (--aa: the pyramid only if needed)
     table = Table(show_header=False, box=None, pad_edge=False)
     table.add_row("mesh", f"{model} · {len(mesh.faces)} triangles · UVs {uv_text}")
     table.add_row("detail", detail_text)

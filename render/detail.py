@@ -106,10 +106,13 @@ class Detail:
         a, b = flat[start], flat[start + 1]
         return Material(tuple(map(float, a[:3])), tuple(map(float, b[:3])), max(float(a[3]), 1.0))
 
-    def upload(self, ctx: moderngl.Context, program: moderngl.Program) -> list[moderngl.Texture]:
+    def upload(self, ctx: moderngl.Context, program: moderngl.Program | None,
+               far: bool | None = None) -> list[moderngl.Texture]:
         """Create the two float textures (nearest, texelFetch) and bind the samplers to units 0 and 1; for a
-        program that reads the far pyramid (``VARIANT_FAR``), also its two mipmapped RGBA8 textures (every
-        level of ``encode.prefilter.gpu_levels``; trilinear; the shader decodes them) on units 2 and 3."""
+        program that reads the far pyramid (``VARIANT_FAR``), or with ``far`` True, also its two mipmapped
+        RGBA8 textures (every level of ``encode.prefilter.gpu_levels``; trilinear; the shader decodes them)
+        on units 2 and 3. Another program reads the same textures once :meth:`bind_samplers` has set its
+        units."""
         m, n = self.grid.shape[:2]
         h, w = self.data.shape[:2]
         grid = ctx.texture((n, m), 4, np.ascontiguousarray(self.grid, dtype=np.float32).tobytes(), dtype="f4")
@@ -117,21 +120,26 @@ class Detail:
         for tex in (grid, data):
             tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
             tex.repeat_x = tex.repeat_y = False
-        if "u_grid" in program:
-            program["u_grid"].value = 0
-        if "u_data" in program:
-            program["u_data"].value = 1
-        if self.far is None or "u_far0" not in program:
+        if program is not None:
+            self.bind_samplers(program)
+        if self.far is None or not (far if far is not None else program is not None and "u_far0" in program):
             return [grid, data]
-        return [grid, data, *self._upload_far(ctx, program)]
+        return [grid, data, *self._upload_far(ctx)]
 
-    def _upload_far(self, ctx: moderngl.Context, program: moderngl.Program) -> list[moderngl.Texture]:
+    @staticmethod
+    def bind_samplers(program: moderngl.Program) -> None:
+        """The texture units :meth:`upload` puts the textures on: grid 0, data 1, the pyramid 2 and 3."""
+        for unit, name in enumerate(("u_grid", "u_data", "u_far0", "u_far1")):
+            if name in program:
+                program[name].value = unit
+
+    def _upload_far(self, ctx: moderngl.Context) -> list[moderngl.Texture]:
         from path_detail.encode.prefilter import gpu_levels
 
         chain = gpu_levels(self.far)
         h, w = chain[0].shape[:2]
         out = []
-        for half, unit in ((slice(0, 4), 2), (slice(4, 8), 3)):
+        for half in (slice(0, 4), slice(4, 8)):  # units 2 and 3 (bind_samplers)
             tex = ctx.texture((w, h), 4, np.ascontiguousarray(chain[0][..., half]).tobytes(), dtype="f1")
             tex.build_mipmaps()  # allocates the chain; each level is then the box reduction's own
             for k, level in enumerate(chain[1:], start=1):
@@ -140,9 +148,6 @@ class Detail:
             tex.anisotropy = 1.0  # the shader takes its own taps along the footprint (llvmpipe's
             # anisotropic filtering keeps to level 0 under textureGrad)
             tex.repeat_x = tex.repeat_y = False
-            name = f"u_far{unit - 2}"
-            if name in program:
-                program[name].value = unit
             out.append(tex)
         return out
 

@@ -14,6 +14,7 @@ screen (:func:`screen_box`) only: a far view's mesh covers a small part of the w
 
 from __future__ import annotations
 
+import math
 import statistics
 import time
 from collections.abc import Callable, Mapping
@@ -23,7 +24,7 @@ import moderngl
 import numpy as np
 
 from path_detail.encode.errors import UsageError
-from path_detail.encode.tolerances import DEFAULT_AA_SAMPLES, DEFAULT_COVERAGE_SAMPLES
+from path_detail.encode.tolerances import DEFAULT_AA_SAMPLES, DEFAULT_COVERAGE_SAMPLES, FAR_BLEND_START
 
 from .camera import Camera, direction
 from .context import get_context, gl_renderer, parking_framebuffer
@@ -34,10 +35,14 @@ from .program import build_program
 _COMPONENTS = dict(zip(VERTEX_ATTRIBUTES, (int(f[0]) for f in VERTEX_FORMAT.split()), strict=True))
 
 
-def mesh_vertex_array(ctx: moderngl.Context, program: moderngl.Program, mesh: MeshData):
-    """``(vao, vbo, ibo)`` drawing ``mesh`` with ``program``; attributes the program does not use are skipped."""
-    vbo = ctx.buffer(mesh.interleaved().tobytes())
-    ibo = ctx.buffer(mesh.faces.astype(np.uint32).tobytes())
+def mesh_vertex_array(ctx: moderngl.Context, program: moderngl.Program, mesh: MeshData, buffers=None):
+    """``(vao, vbo, ibo)`` drawing ``mesh`` with ``program``; attributes the program does not use are
+    skipped. ``buffers``: the ``(vbo, ibo)`` of an earlier call, shared instead of new ones."""
+    if buffers is None:
+        vbo = ctx.buffer(mesh.interleaved().tobytes())
+        ibo = ctx.buffer(mesh.faces.astype(np.uint32).tobytes())
+    else:
+        vbo, ibo = buffers
     parts, names = [], []
     for name in VERTEX_ATTRIBUTES:
         n = _COMPONENTS[name]
@@ -104,6 +109,96 @@ def screen_box(positions: np.ndarray, view_projection: np.ndarray, size: tuple[i
     x0, y0 = (int(v) for v in np.clip(lo, 0, (w, h)))
     x1, y1 = (int(v) for v in np.clip(hi, 0, (w, h)))
     return (x0, y0, max(x1 - x0, 0), max(y1 - y0, 0))
+
+
+def footprint_cells_bound(positions: np.ndarray, faces: np.ndarray, uvs: np.ndarray,
+                          view_projection: np.ndarray, size: tuple[int, int], cells: tuple[int, int],
+                          pad: float = 1.25) -> float:
+    """An upper bound, over every fragment the mesh can give in this view, of the footprint that
+    ``--aa``'s far views measure (``far_weight`` in ``shaders/detail_filtered.glsl``): the longer of the
+    UV changes per pixel along x and y, in grid cells (``cells``: the grid's columns and rows). Per
+    triangle, the perspective-correct UV is ``q_uv / q_w`` with ``q_uv`` (UV over clip w) and ``q_w`` (1
+    over w) affine on the screen, so its change per pixel is ``N / q_w²`` with ``N`` affine: bounded by
+    the largest ``|N|`` over the vertices of the triangle's part on screen and the smallest ``q_w`` there,
+    each moved by ``pad`` pixels' worth of their gradients (a pixel difference of a 2x2 quad spans points
+    up to a pixel, in x and in y, from a pixel centre the triangle covers). Infinite where a triangle
+    reaching the screen crosses the camera's plane."""
+    w_px, h_px = size
+    g = np.asarray(cells, dtype=np.float64)
+    clip = np.c_[positions.astype(np.float64), np.ones(len(positions))] @ np.asarray(view_projection, np.float64).T
+    tri = clip[faces]                                   # (F, 3, 4)
+    w = tri[..., 3]
+    x, y = tri[..., 0], tri[..., 1]
+    out = ((x > w).all(1) | (x < -w).all(1) | (y > w).all(1) | (y < -w).all(1) | (w <= 0).all(1)
+           | (tri[..., 2] > w).all(1) | (tri[..., 2] < -w).all(1))
+    tri, w, f_uv = tri[~out], w[~out], uvs[faces][~out].astype(np.float64)
+    if not len(tri):
+        return 0.0
+    if (w <= 1e-9).any():
+        return math.inf
+    s = np.stack([(tri[..., 0] / w + 1.0) * 0.5 * w_px, (tri[..., 1] / w + 1.0) * 0.5 * h_px], -1)  # (F, 3, 2)
+    q = np.concatenate([f_uv / w[..., None], 1.0 / w[..., None]], -1)                                 # (F, 3, 3)
+    e1, e2 = s[:, 1] - s[:, 0], s[:, 2] - s[:, 0]
+    det = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
+    keep = det != 0.0  # a triangle of no area on screen gives no fragment
+    s, q, e1, e2, det = s[keep], q[keep], e1[keep], e2[keep], det[keep]
+    dq1, dq2 = q[:, 1] - q[:, 0], q[:, 2] - q[:, 0]                                                   # (F, 3)
+    gx = (dq1 * e2[:, 1:2] - dq2 * e1[:, 1:2]) / det[:, None]   # d q / d x per attribute
+    gy = (dq2 * e1[:, 0:1] - dq1 * e2[:, 0:1]) / det[:, None]   # d q / d y
+    # the triangle's part on the screen (grown by pad): its vertices, in screen space (q is affine there);
+    # a clipped part has up to 7, the shorter lists padded with their last vertex
+    lo, hi = np.array([-pad, -pad]), np.array([w_px + pad, h_px + pad])
+    crossing = ((s < lo) | (s > hi)).any((1, 2))
+    polys = np.repeat(s[:, -1:], 7, axis=1)
+    polys[:, :3] = s
+    seen = np.ones(len(s), dtype=bool)
+    for k in np.flatnonzero(crossing):
+        part = _clip_polygon(s[k], lo, hi)
+        if len(part):
+            polys[k] = part[np.minimum(np.arange(7), len(part) - 1)]
+        else:
+            seen[k] = False  # off the screen after all
+    return _bound_over(polys[seen], s[seen, 0], q[seen, 0], gx[seen], gy[seen], g, pad)
+
+
+def _bound_over(polys: np.ndarray, s0: np.ndarray, q0: np.ndarray, gx: np.ndarray, gy: np.ndarray,
+                g: np.ndarray, pad: float) -> float:
+    """footprint_cells_bound's bound over polygons (F, V, 2) on which q = q0 + (s - s0) . (gx, gy)."""
+    if not len(polys):
+        return 0.0
+    qk = q0[:, None, :] + (polys - s0[:, None, :])[..., 0:1] * gx[:, None, :] \
+        + (polys - s0[:, None, :])[..., 1:2] * gy[:, None, :]                       # (F, V, 3)
+    qw = qk[..., 2].min(1) - pad * (np.abs(gx[:, 2]) + np.abs(gy[:, 2]))
+    if (qw <= 0.0).any():
+        return math.inf
+    best = 0.0
+    for grad in (gx, gy):  # N = d(q_uv) q_w - q_uv d(q_w) at the vertices, then pad pixels of its gradient
+        n = grad[:, None, :2] * qk[..., 2:3] - qk[..., :2] * grad[:, None, 2:3]
+        slack = pad * (np.abs(grad[:, :2] * gx[:, 2:3] - gx[:, :2] * grad[:, 2:3])
+                       + np.abs(grad[:, :2] * gy[:, 2:3] - gy[:, :2] * grad[:, 2:3]))
+        top = np.linalg.norm((np.abs(n) + slack[:, None, :]) * g, axis=-1).max(1)
+        best = max(best, float((top / qw**2).max()))
+    return best
+
+
+def _clip_polygon(poly: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """``poly`` (V, 2) clipped to the box ``[lo, hi]`` (Sutherland-Hodgman)."""
+    pts = list(poly)
+    for axis in (0, 1):
+        for bound, sign in ((lo[axis], 1.0), (hi[axis], -1.0)):
+            if not pts:
+                return np.zeros((0, 2))
+            res = []
+            for i, a in enumerate(pts):
+                b = pts[(i + 1) % len(pts)]
+                ina, inb = sign * (a[axis] - bound) >= 0, sign * (b[axis] - bound) >= 0
+                if ina:
+                    res.append(a)
+                if ina != inb:
+                    t = (bound - a[axis]) / (b[axis] - a[axis])
+                    res.append(a + t * (b - a))
+            pts = res
+    return np.array(pts) if pts else np.zeros((0, 2))
 
 
 def set_uniform(program: moderngl.Program, name: str, value: object) -> None:
@@ -223,14 +318,47 @@ class Renderer(ProgramOwner):
                                        aa=self.options.aa, generic=self.options.generic,
                                        aa_samples=self.options.aa_samples, aovs=self.options.aovs,
                                        profile_stage=self.options.profile_stage)
-        self.program = build_program(self.ctx, "surface.glsl", "surface.glsl", self.defines)
-        self.vao, self._vbo, self._ibo = mesh_vertex_array(self.ctx, self.program, mesh)
+        # --aa with the far-view pyramid has a second variant, without the pyramid's code, for views none of
+        # whose footprints reaches the blend (footprint_cells_bound): the same pixels, sooner (on llvmpipe
+        # code costs its time where no pixel runs it). Each variant is compiled when a view first needs it.
+        self._near_defines = {**self.defines, "VARIANT_FAR": 0} if self.defines.get("VARIANT_FAR") else None
+        self._near = False  # the last view's variant is the one without the pyramid
+        self._near_key = b""  # ... and its view-projection matrix
+        self._programs: dict[bool, tuple[moderngl.Program, moderngl.VertexArray]] = {}
+        self._vbo = self.ctx.buffer(mesh.interleaved().tobytes())
+        self._ibo = self.ctx.buffer(mesh.faces.astype(np.uint32).tobytes())
         self._make_framebuffers(size)
         self._textures: list[moderngl.Texture] = []
         if detail is not None:
-            self._textures = detail.upload(self.ctx, self.program)
+            self._textures = detail.upload(self.ctx, None, far=bool(self.defines.get("VARIANT_FAR")))
         base = detail.base_material if detail is not None and detail.base_material else None
         self.base_material = base or mesh.material or Material()
+
+    def _variant(self, near: bool) -> tuple[moderngl.Program, moderngl.VertexArray]:
+        near = near and self._near_defines is not None
+        if near not in self._programs:
+            program = build_program(self.ctx, "surface.glsl", "surface.glsl",
+                                    self._near_defines if near else self.defines)
+            vao = mesh_vertex_array(self.ctx, program, self.mesh, (self._vbo, self._ibo))[0]
+            if self.detail is not None:
+                self.detail.bind_samplers(program)
+            self._programs[near] = (program, vao)
+        return self._programs[near]
+
+    @property
+    def program(self) -> moderngl.Program:
+        """The surface program of the last view (:meth:`set_scene`)."""
+        return self._variant(self._near)[0]
+
+    @property
+    def vao(self) -> moderngl.VertexArray:
+        return self._variant(self._near)[1]
+
+    @property
+    def drawn_defines(self) -> dict[str, int]:
+        """The defines of the variant the last view is drawn with (``defines`` less the pyramid's where no
+        footprint of the view reaches the blend)."""
+        return self._near_defines if self._near and self._near_defines is not None else self.defines
 
     def _make_framebuffers(self, size: tuple[int, int]) -> None:
         """``fbo``: the per-pixel float attachments read back. Without MSAA the surface program draws into
@@ -288,6 +416,13 @@ class Renderer(ProgramOwner):
             shift[0, 3] = 2.0 * jitter[0] / camera.width
             shift[1, 3] = -2.0 * jitter[1] / camera.height
             vp = shift @ vp
+        if self._near_defines is not None:
+            key = np.asarray(vp, dtype=np.float64).tobytes()
+            if key != self._near_key:  # (a view drawn again, as timing does, keeps its choice)
+                m, n = self.detail.grid.shape[:2]
+                bound = footprint_cells_bound(self.mesh.positions, self.mesh.faces, self.mesh.uvs, vp,
+                                              self.size, (n, m))
+                self._near, self._near_key = bound < FAR_BLEND_START, key
         upload_view_and_light(self.program, vp, camera, light, self.options.light_color, self.options.ambient)
         if self.msaa:
             self._coverage["u_view_projection"].write(np.asarray(vp, dtype=np.float32).T.copy().tobytes())
@@ -368,8 +503,9 @@ class Renderer(ProgramOwner):
         # moderngl rebinds the previously bound framebuffer when it creates one: never leave a released
         # framebuffer bound (a standalone context has no default framebuffer to fall back to)
         parking_framebuffer(self.ctx).use()
-        for obj in (*self._textures, *self._targets, self._depth, self.fbo, self.vao, self._vbo,
-                    self._ibo, self.program, *self._extra):
+        variants = [obj for pair in self._programs.values() for obj in reversed(pair)]
+        for obj in (*self._textures, *self._targets, self._depth, self.fbo, *variants, self._vbo, self._ibo,
+                    *self._extra):
             obj.release()
 
 

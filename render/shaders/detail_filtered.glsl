@@ -24,7 +24,8 @@ uniform vec4 u_far_scale1;
 // against 64 spp). The weight rises from FAR_BLEND_START to FAR_MIX cells, holds FAR_MIX_WEIGHT (the
 // exact colour keeps the rest) and reaches 1 at FAR_BLEND_END, from where the pyramid alone shades and
 // the walk is skipped. Continuous in the footprint, so a zoom does not pop.
-const float FAR_BLEND_START = 1.5;  // footprint (its longer side, in cells) where the pyramid starts
+// FAR_BLEND_START (generated from encode/tolerances.py, which the renderer's choice of variant reads too):
+// the footprint (its longer side, in cells) where the pyramid starts
 const float FAR_MIX = 3.0;          // ... where it has FAR_MIX_WEIGHT
 const float FAR_MIX_WEIGHT = 0.75;
 const float FAR_BLEND_END = 8.0;    // ... and where it is all there is

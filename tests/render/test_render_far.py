@@ -152,11 +152,71 @@ def test_pixels_below_the_blend_start_are_the_exact_aa(ctx):
     # footprints of at most 0.6 cells (measured; the blend starts at 1.5)
     cam = orbit_camera(mesh.centre, mesh.radius, (30.0, 60.0, 1.0), 35.0, (64, 64))
     a = Renderer(mesh, (64, 64), detail, RenderOptions(aa=True), ctx=ctx)
+    a._near_defines = None  # the program with the pyramid's code, whatever the view (not the near variant)
     b = Renderer(mesh, (64, 64), dataclasses.replace(detail, far=None), RenderOptions(aa=True), ctx=ctx)
     assert a.defines["VARIANT_FAR"] == 1 and "VARIANT_FAR" not in b.defines
     np.testing.assert_array_equal(a.render(cam, LIGHT).color, b.render(cam, LIGHT).color)
+    assert a.drawn_defines["VARIANT_FAR"] == 1
     a.release()
     b.release()
+
+
+def _exact_footprint_cells(cam, size, cells) -> float:
+    """The largest footprint (far_weight's: the longer UV change per pixel along x or y, in cells) over the
+    plane's pixels, from each pixel centre's ray met with the plane y = 0 (u = (x + 1) / 2, v = (1 - z) / 2)."""
+    w, h = size
+    inv = np.linalg.inv(cam.view_projection)
+    px, py = np.meshgrid(np.arange(w) + 0.5, np.arange(h) + 0.5)
+    ndc = np.stack([px / w * 2 - 1, 1 - py / h * 2], -1)
+    near = np.c_[ndc.reshape(-1, 2), -np.ones(w * h), np.ones(w * h)] @ inv.T
+    far = np.c_[ndc.reshape(-1, 2), np.ones(w * h), np.ones(w * h)] @ inv.T
+    a, b = near[:, :3] / near[:, 3:], far[:, :3] / far[:, 3:]
+    t = a[:, 1] / (a[:, 1] - b[:, 1])
+    p = a + t[:, None] * (b - a)
+    on = ((t > 0) & (np.abs(p[:, 0]) <= 1) & (np.abs(p[:, 2]) <= 1)).reshape(h, w)
+    uv = np.stack([(p[:, 0] + 1) / 2, (1 - p[:, 2]) / 2], -1).reshape(h, w, 2) * np.asarray(cells)
+    dx = np.linalg.norm(uv[:, 1:] - uv[:, :-1], axis=-1)[:-1]
+    dy = np.linalg.norm(uv[1:] - uv[:-1], axis=-1)[:, :-1]
+    both = on[:-1, :-1] & on[:-1, 1:] & on[1:, :-1]
+    return float(np.maximum(dx, dy)[both].max())
+
+
+@pytest.mark.parametrize("view", [(30.0, 35.0, 4.0), (10.0, 20.0, 1.0), (30.0, 60.0, 0.6), (200.0, 50.0, 2.0)])
+def test_the_footprint_bound_holds_the_plane_and_stays_close(view):
+    """footprint_cells_bound (the renderer's choice of the variant without the pyramid) is at least the
+    largest footprint any pixel has, and not much more (the plane's part off the screen is clipped away)."""
+    from path_detail.render.renderer import footprint_cells_bound
+
+    mesh = load_mesh(SAMPLES / "plane.obj")
+    size, cells = (96, 64), (42, 42)
+    cam = orbit_camera(mesh.centre, mesh.radius, view, 35.0, size)
+    exact = _exact_footprint_cells(cam, size, cells)
+    bound = footprint_cells_bound(mesh.positions, mesh.faces, mesh.uvs, cam.view_projection, size, cells)
+    assert exact <= bound <= 1.4 * exact, (exact, bound)
+
+
+def test_views_whose_footprints_stay_below_the_blend_draw_without_the_pyramid_and_the_same_pixels(ctx):
+    """--aa compiles the pyramid's code in only for views whose footprints reach the blend's start: a zoom
+    out from the plane switches variant where the bound passes it, and every frame is the one the program
+    with the pyramid draws, bit for bit."""
+    mesh = load_mesh(SAMPLES / "plane.obj")
+    detail = load_detail(SAMPLES / "bricks.paths.json")
+    assert detail.ensure_far()
+    size = (48, 48)
+    auto = Renderer(mesh, size, detail, RenderOptions(aa=True), ctx=ctx)
+    always = Renderer(mesh, size, detail, RenderOptions(aa=True), ctx=ctx)
+    always._near_defines = None
+    chosen = []
+    for dist in (0.6, 1.4, 2.4, 3.0):  # footprints of at most 0.40, 0.93, 1.53, 1.78 cells
+        cam = orbit_camera(mesh.centre, mesh.radius, (30.0, 60.0, dist), 35.0, size)
+        a, b = auto.render(cam, LIGHT), always.render(cam, LIGHT)
+        chosen.append(auto.drawn_defines["VARIANT_FAR"])
+        for name in ("color", "hit", "normal", "tnormal"):
+            np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
+    assert chosen[0] == 0 and chosen[-1] == 1 and chosen == sorted(chosen), chosen
+    assert auto.defines["VARIANT_FAR"] == 1  # what the renderer can draw
+    auto.release()
+    always.release()
 
 
 def test_only_aa_builds_and_uploads_the_pyramid(ctx, tmp_path, monkeypatch):

@@ -8,21 +8,25 @@ import re
 from path_detail.encode import pack, priorities, tolerances
 from path_detail.render.program import GENERATED, SHADER_DIR, assemble, generated_constants
 
-_CONST = re.compile(r"^\s*const\s+int\s+([A-Z_][A-Z0-9_]*)\s*=\s*(-?\d+)\s*;", re.M)
+_CONST = re.compile(r"^\s*const\s+(?:int|float)\s+([A-Z_][A-Z0-9_]*)\s*=\s*(-?[0-9.eE+-]+)\s*;", re.M)
 
 
 def _fragment() -> str:
     return assemble("surface.glsl", extra={"FRAGMENT_SHADER": 1}).text
 
 
-def _glsl_const(name: str) -> int:
-    values = {n: int(v) for n, v in _CONST.findall(_fragment())}
+def _glsl_const(name: str) -> float:
+    values = {n: (int(v) if v.lstrip("-").isdigit() else float(v)) for n, v in _CONST.findall(_fragment())}
     assert name in values, name
     return values[name]
 
 
 def test_reference_packing_matches_the_encoder():
     assert _glsl_const("REF_LIMIT") == pack.REF_LIMIT
+
+
+def test_far_blend_start_is_the_renderers():
+    assert _glsl_const("FAR_BLEND_START") == tolerances.FAR_BLEND_START
 
 
 def test_cell_flags_match_the_encoder():
