@@ -127,6 +127,7 @@ def render(
         ctx = get_context()
     with Timer() as t_compile:
         renderer = Renderer(mesh, (width, height), scene, options, ctx=ctx)
+        renderer.set_scene(camera, light_t)  # compiles the variant the view is drawn with
     with Timer() as t_draw:
         frame = renderer.render(camera, light_t, samples=passes)  # the read-back waits for the draw
     _check_gl(renderer)
