@@ -113,7 +113,7 @@ def screen_box(positions: np.ndarray, view_projection: np.ndarray, size: tuple[i
 
 def footprint_cells_bound(positions: np.ndarray, faces: np.ndarray, uvs: np.ndarray,
                           view_projection: np.ndarray, size: tuple[int, int], cells: tuple[int, int],
-                          pad: float = 1.25) -> float:
+                          pad: float = 1.25, max_clipped: int = 2000) -> float:
     """An upper bound, over every fragment the mesh can give in this view, of the footprint that
     ``--aa``'s far views measure (``far_weight`` in ``shaders/detail_filtered.glsl``): the longer of the
     UV changes per pixel along x and y, in grid cells (``cells``: the grid's columns and rows). Per
@@ -122,7 +122,8 @@ def footprint_cells_bound(positions: np.ndarray, faces: np.ndarray, uvs: np.ndar
     the largest ``|N|`` over the vertices of the triangle's part on screen and the smallest ``q_w`` there,
     each moved by ``pad`` pixels' worth of their gradients (a pixel difference of a 2x2 quad spans points
     up to a pixel, in x and in y, from a pixel centre the triangle covers). Infinite where a triangle
-    reaching the screen crosses the camera's plane."""
+    reaching the screen crosses the camera's plane. Past ``max_clipped`` triangles crossing the screen's
+    edge, those are taken whole (a larger part, so a larger bound), which keeps a dense mesh's bound fast."""
     w_px, h_px = size
     g = np.asarray(cells, dtype=np.float64)
     clip = np.c_[positions.astype(np.float64), np.ones(len(positions))] @ np.asarray(view_projection, np.float64).T
@@ -149,6 +150,8 @@ def footprint_cells_bound(positions: np.ndarray, faces: np.ndarray, uvs: np.ndar
     # a clipped part has up to 7, the shorter lists padded with their last vertex
     lo, hi = np.array([-pad, -pad]), np.array([w_px + pad, h_px + pad])
     crossing = ((s < lo) | (s > hi)).any((1, 2))
+    if crossing.sum() > max_clipped:
+        crossing[:] = False
     polys = np.repeat(s[:, -1:], 7, axis=1)
     polys[:, :3] = s
     seen = np.ones(len(s), dtype=bool)
