@@ -107,7 +107,10 @@ def run_profile(scenes: list[str | Path], cfg: ProfileConfig, out_dir: str | Pat
             results["rows"].append({"scene": sc.name, "view": view_name, "covered": covered,
                                     "ms": {k: round(t.ms_per_frame, 3) for k, t in timings.items()},
                                     "ms_rounds": {k: [round(x, 3) for x in t.ms_all] for k, t in timings.items()},
-                                    "defines": renderers["+ AOVs"].defines})
+                                    "defines": renderers["+ AOVs"].defines,
+                                    # --aa as render --aa draws it: the far-view pyramid's code where the
+                                    # view's footprints can reach it (Renderer.drawn_defines)
+                                    "aa_far": int(renderers["--aa"].drawn_defines.get("VARIANT_FAR", 0))})
         for r in renderers.values():
             r.release()
     results["targets"] = profile_targets(results)
@@ -164,7 +167,9 @@ def profile_markdown(results: dict) -> str:
              "that stops after it (`python -m path_detail.cli.main bench --profile`); ms/frame, with the "
              "stage's own share in parentheses. A round draws every method of the view once, in turn, so a "
              "drift of the machine's speed slows them all alike; a target's ratio is the median of the two "
-             "methods' ratios round by round, with their range. Compare within this run only.", "",
+             "methods' ratios round by round, with their range. `--aa` is the one `render --aa` draws: with "
+             "the far-view pyramid's code (`VARIANT_FAR`, †) only in the views whose footprints can reach it. "
+             "Compare within this run only.", "",
              "| scene | view | " + " | ".join(stages) + " | " + " | ".join(extra) + " |",
              "|---|---|" + "---:|" * (len(stages) + len(extra))]
     for row in results["rows"]:
@@ -173,7 +178,7 @@ def profile_markdown(results: dict) -> str:
         for s in stages:
             cells.append(f"{ms[s]:.1f} ({ms[s] - prev:+.1f})")
             prev = ms[s]
-        cells += [f"{ms[k]:.1f}" for k in extra]
+        cells += [f"{ms[k]:.1f}" + (" †" if k.startswith("--aa") and row.get("aa_far") else "") for k in extra]
         lines.append(f"| {row['scene']} | {row['view']} | " + " | ".join(cells) + " |")
     targets = results.get("targets") or []
     if targets:

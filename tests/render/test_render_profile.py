@@ -79,6 +79,10 @@ def test_bench_profile_writes_the_table(tmp_path, monkeypatch):
     assert targets["point sampling ≤ relief 1024²"]["met"] is None  # --tiny times no relief mapping
     md = (out / "profile.md").read_text()
     assert data["gl_renderer"] in md and "| bricks | middle |" in md
+    # --aa as render --aa draws it: the row says whether the view drew the far-view pyramid's variant (†)
+    assert row["aa_far"] in (0, 1)
+    table_row = md.split("| bricks | middle |")[1].split("\n")[0]
+    assert ("†" in table_row) == bool(row["aa_far"])
 
 
 def test_methods_are_timed_in_rounds(ctx):
