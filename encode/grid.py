@@ -200,10 +200,10 @@ def cover(
         out_owner.append(own[rep[keep]])
         s = e
     del total
-    if not out_cells:
+    cells = np.concatenate(out_cells) if out_cells else np.zeros(0, dtype=np.int64)
+    owners = np.concatenate(out_owner) if out_owner else np.zeros(0, dtype=np.int64)
+    if not len(cells):  # candidate cells, none of them within reach (a piece that only grazes the tile)
         return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
-    cells = np.concatenate(out_cells)
-    owners = np.concatenate(out_owner)
     m = int(owner.max()) + 1
     key = cells * m + owners
     key.sort()

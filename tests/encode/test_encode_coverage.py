@@ -7,7 +7,7 @@ encoder's chord bound for quadratics (5% of a cell) does not.
 from __future__ import annotations
 
 import numpy as np
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from path_detail.encode.decode import decode
@@ -44,8 +44,16 @@ def _sample(p, quad, n=200):
     return bezier(p, t) if quad else p[0] + t[:, None] * (p[2] - p[0])
 
 
+#: a piece wholly outside the tile whose box reaches a cell it is not within reach of (found by CI's run)
+_GRAZING = ({"format": "path-detail/paths", "version": 1,
+             "profiles": {"v": {"points": [[-0.01, 0.0], [0.0, -0.01], [0.01, 0.0]]}},
+             "paths": [{"start": [0.0, -0.125], "segments": [{"kind": "line", "to": [-0.125, 0.0]}],
+                        "profile": "v", "caps": "none", "width": 1.0}]}, 2, 0.0)
+
+
 @settings(max_examples=30, deadline=None)
 @given(scenes())
+@example(_GRAZING)
 def test_every_touched_cell_lists_the_element_and_no_far_cell_does(case):
     doc, g, margin = case
     loaded = parse_scene(doc)
