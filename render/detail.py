@@ -106,13 +106,11 @@ class Detail:
         a, b = flat[start], flat[start + 1]
         return Material(tuple(map(float, a[:3])), tuple(map(float, b[:3])), max(float(a[3]), 1.0))
 
-    def upload(self, ctx: moderngl.Context, program: moderngl.Program | None,
-               far: bool | None = None) -> list[moderngl.Texture]:
-        """Create the two float textures (nearest, texelFetch) and bind the samplers to units 0 and 1; for a
-        program that reads the far pyramid (``VARIANT_FAR``), or with ``far`` True, also its two mipmapped
-        RGBA8 textures (every level of ``encode.prefilter.gpu_levels``; trilinear; the shader decodes them)
-        on units 2 and 3. Another program reads the same textures once :meth:`bind_samplers` has set its
-        units."""
+    def upload(self, ctx: moderngl.Context, far: bool = False) -> list[moderngl.Texture]:
+        """Create the two float textures (nearest, texelFetch) for units 0 and 1; with ``far`` (a program
+        that reads the far pyramid, ``VARIANT_FAR``) and a pyramid, also its two mipmapped RGBA8 textures
+        (every level of ``encode.prefilter.gpu_levels``; trilinear; the shader decodes them) for units 2
+        and 3. A program reads them once :meth:`bind_samplers` has set its units."""
         m, n = self.grid.shape[:2]
         h, w = self.data.shape[:2]
         grid = ctx.texture((n, m), 4, np.ascontiguousarray(self.grid, dtype=np.float32).tobytes(), dtype="f4")
@@ -120,9 +118,7 @@ class Detail:
         for tex in (grid, data):
             tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
             tex.repeat_x = tex.repeat_y = False
-        if program is not None:
-            self.bind_samplers(program)
-        if self.far is None or not (far if far is not None else program is not None and "u_far0" in program):
+        if self.far is None or not far:
             return [grid, data]
         return [grid, data, *self._upload_far(ctx)]
 

@@ -95,12 +95,17 @@ def read_frame(fbo: moderngl.Framebuffer, size: tuple[int, int], background) -> 
     return Frame(color, hit, normal, tnormal)
 
 
+def clip_coordinates(positions: np.ndarray, view_projection: np.ndarray) -> np.ndarray:
+    """``(n, 4)`` float64 clip coordinates of world ``positions`` through ``view_projection``."""
+    return np.c_[positions.astype(np.float64), np.ones(len(positions))] @ np.asarray(view_projection, np.float64).T
+
+
 def screen_box(positions: np.ndarray, view_projection: np.ndarray, size: tuple[int, int]) -> tuple[int, int, int, int]:
     """The window-space box ``(x, y, width, height)`` (GL's: y up, in pixels) holding every pixel that a
     mesh with these vertices can cover through ``view_projection``, a pixel wider on each side; the whole
     window when a vertex is at or behind the camera's plane (its projection is not bounded)."""
     w, h = size
-    clip = np.c_[positions.astype(np.float64), np.ones(len(positions))] @ np.asarray(view_projection, np.float64).T
+    clip = clip_coordinates(positions, view_projection)
     if not len(clip) or (clip[:, 3] <= 1e-9).any():
         return (0, 0, w, h)
     ndc = clip[:, :2] / clip[:, 3:4]
@@ -126,7 +131,7 @@ def footprint_cells_bound(positions: np.ndarray, faces: np.ndarray, uvs: np.ndar
     edge, those are taken whole (a larger part, so a larger bound), which keeps a dense mesh's bound fast."""
     w_px, h_px = size
     g = np.asarray(cells, dtype=np.float64)
-    clip = np.c_[positions.astype(np.float64), np.ones(len(positions))] @ np.asarray(view_projection, np.float64).T
+    clip = clip_coordinates(positions, view_projection)
     tri = clip[faces]                                   # (F, 3, 4)
     w = tri[..., 3]
     x, y = tri[..., 0], tri[..., 1]
@@ -333,7 +338,7 @@ class Renderer(ProgramOwner):
         self._make_framebuffers(size)
         self._textures: list[moderngl.Texture] = []
         if detail is not None:
-            self._textures = detail.upload(self.ctx, None, far=bool(self.defines.get("VARIANT_FAR")))
+            self._textures = detail.upload(self.ctx, far=bool(self.defines.get("VARIANT_FAR")))
         base = detail.base_material if detail is not None and detail.base_material else None
         self.base_material = base or mesh.material or Material()
 
@@ -395,7 +400,7 @@ class Renderer(ProgramOwner):
         self.centre_fbo = self.ctx.framebuffer(color_attachments=[centre_uv], depth_attachment=centre_depth)
         self.fbo = self.ctx.framebuffer(color_attachments=self._targets)
         self._coverage = build_program(self.ctx, "coverage.glsl", "coverage.glsl")
-        self._coverage_vao, vbo, ibo = mesh_vertex_array(self.ctx, self._coverage, self.mesh)
+        self._coverage_vao = mesh_vertex_array(self.ctx, self._coverage, self.mesh, (self._vbo, self._ibo))[0]
         self._resolve = build_program(self.ctx, "resolve.glsl", "resolve.glsl",
                                       {"RESOLVE_SAMPLES": self.msaa, "RESOLVE_AOVS": int(self.options.aovs)})
         self._resolve_vao = self.ctx.vertex_array(self._resolve, [])
@@ -406,7 +411,7 @@ class Renderer(ProgramOwner):
             self._resolve[name].value = k
         set_uniform(self._resolve, "u_background", tuple(float(x) for x in self.options.background))
         self._extra = [*shaded, sample_depth, sample_uv, centre_uv, centre_depth, self.shaded_fbo,
-                       self.coverage_fbo, self.centre_fbo, self._coverage_vao, vbo, ibo, self._coverage,
+                       self.coverage_fbo, self.centre_fbo, self._coverage_vao, self._coverage,
                        self._resolve_vao, self._resolve]
 
     # -- uniforms ----------------------------------------------------------------------------------
