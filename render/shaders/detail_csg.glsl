@@ -225,7 +225,7 @@ Span element_span(Element e, int rec, int i, int count, int list[CONFIG_MAX_LIST
         int kind = rel_kind(q);
         if (kind == REL_NONE || count < 2) continue;
         int end = rel_end(q);
-        int nb_pos = w == 0 ? (i + count - 1) % count : (i + 1) % count;
+        int nb_pos = w == 0 ? (i == 0 ? count - 1 : i - 1) : (i + 1 == count ? 0 : i + 1);  // (no division)
         int nb = list[nb_pos];
         Element o = load_element(nb);
         vec2 E = end_point(e, end);
