@@ -223,8 +223,10 @@ float region_sample(SurfaceFrame sf, int rec, CellRay cr, vec4 duv, inout vec3 a
 
         gE_n = sigma > 1e-9 ? min(int(data_texel(e.profile).x), u_point_limit + 1) : 0;
         half_width = 0.0;
+        vec4 pair;
         for (int i = 0; i < gE_n; ++i) {
-            vec2 P = sigma * profile_point(e.profile, i);
+            if ((i & 1) == 0) pair = data_texel(e.profile + 2 + (i >> 1));  // profile_point, a texel once
+            vec2 P = sigma * ((i & 1) == 0 ? pair.xy : pair.zw);
             pts[i] = P;
             half_width = max(half_width, abs(P.x));
             float t = (P.y - r.hA) / r.hB;

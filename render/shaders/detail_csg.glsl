@@ -68,12 +68,13 @@ void clip_interval(inout vec2 iv, inout vec4 i0, inout vec4 i1, vec2 range, vec4
 bool profile_reaches_widened(Element e, Frame f, float sigma, Ray r, vec2 range, float widen) {
     if (sigma <= 1e-9) return false;  // as element_intervals: nothing
     const float M = 1e-5;
-    vec4 box = profile_box(e.profile);
+    vec4 head = data_texel(e.profile);
+    vec4 box = vec4(data_texel(e.profile + 1).xy, head.zw);  // profile_box, its header read once
     vec2 N2 = vec2(-f.T.y, f.T.x);
     vec2 bx = sigma * box.xy + vec2(-M - widen, M + widen);
     vec2 bh = sigma * box.zw + vec2(-M, M);
 #if HAS_PROTRUSION
-    if (u_h_top > 0.0 && (int(data_texel(e.profile).y) & 8) != 0) bh.y = BIG;  // the wedge over the mouth
+    if (u_h_top > 0.0 && (int(head.y) & 8) != 0) bh.y = BIG;  // the wedge over the mouth
 #endif
     vec2 t = vec2(range.x - 8.0 * T_EPS - M, range.y + M);
     t = slab_clip(t, dot(r.o - f.c, N2), dot(r.d, N2), bx);
@@ -110,12 +111,31 @@ void element_intervals(int slot, Element e, int rec, Frame f, float sigma, Ray r
     float ct[HITS];
     vec2 cn[HITS];
     int nc = 0;
-    vec2 first = sigma * profile_point(e.profile, 0);
+#if HAS_PROTRUSION
+    // the mouth's crossings (where the profile's open polyline crosses h = 0), for the wedge below
+    float ox[HITS];
+    int no = 0;
+#endif
+    // the points two a texel (profile_point), each texel read once: its second point is point i + 1
+    // when i + 1 is odd
+    vec4 pair = data_texel(e.profile + 2);
+    vec2 first = sigma * pair.xy;
     vec2 p = first;
     float sp = dot(p - P0, nrm);
     for (int i = 0; i < n; ++i) {
         bool closing = i == n - 1;
-        vec2 q = closing ? first : sigma * profile_point(e.profile, i + 1);
+        bool second = ((i + 1) & 1) != 0;
+        if (!second && !closing) pair = data_texel(e.profile + 2 + ((i + 1) >> 1));
+        vec2 q = closing ? first : sigma * (second ? pair.zw : pair.xy);
+#if HAS_PROTRUSION
+        if (!closing && (p.y < 0.0) != (q.y < 0.0) && no < HITS) {
+            float x = p.x + (q.x - p.x) * (-p.y) / (q.y - p.y);
+            int j = no;
+            while (j > 0 && ox[j - 1] > x) { ox[j] = ox[j - 1]; --j; }
+            ox[j] = x;
+            ++no;
+        }
+#endif
         float sq = dot(q - P0, nrm);
         if ((sp >= 0.0) != (sq >= 0.0) && nc < HITS) {
             vec2 X = p + (q - p) * (sp / (sp - sq));
@@ -153,20 +173,6 @@ void element_intervals(int slot, Element e, int rec, Frame f, float sigma, Ray r
     // the subtraction wedge: above the base, over the groove's mouth O = { x : inside(x, 0-) }; it only
     // removes additions, so a scene without any (h_top = 0, the generic variant) skips it
     if (u_h_top <= 0.0) return;
-    float ox[HITS];
-    int no = 0;
-    p = first;
-    for (int i = 0; i + 1 < n; ++i) {
-        vec2 q = sigma * profile_point(e.profile, i + 1);
-        if ((p.y < 0.0) != (q.y < 0.0) && no < HITS) {
-            float x = p.x + (q.x - p.x) * (-p.y) / (q.y - p.y);
-            int j = no;
-            while (j > 0 && ox[j - 1] > x) { ox[j] = ox[j - 1]; --j; }
-            ox[j] = x;
-            ++no;
-        }
-        p = q;
-    }
     for (int k = 0; k + 1 < no; k += 2) {
         vec2 iv;
         vec4 i0 = vec4(-Nx, float(rec));
