@@ -779,6 +779,19 @@ DetailHit detail_sample(SurfaceFrame sf) {
         if (!view.found || shadow_known(sf, view.pos, view.info, lit)) break;
         t = tracer_begin(shadow_start(sf, view.pos), u_h_top, -sf.lt, sf.kappa_l);
         shadow = true;
+#if VARIANT_SHADOWS
+        // the light ray's first walk in this iteration: where it ends on the way (nothing to evaluate)
+        // the sample is over without another iteration. (A SIMD group that masks branches, llvmpipe,
+        // runs all of a loop's body for each iteration its busiest lane needs: an iteration that only
+        // walks costs a whole masked cell evaluation.) The next tracer_step walks from the cell this
+        // walk stopped at, and stops there again.
+        CellRay cr;
+        vec4 c;
+        if (!tracer_walk(t, cr, c)) {
+            lit = shadow_verdict(t.tr, view.pos, view.info);
+            break;
+        }
+#endif
     }
     if (!view.found) {
         DetailHit hit;
