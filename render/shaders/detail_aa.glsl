@@ -642,7 +642,10 @@ DetailHit detail_aa_exact(SurfaceFrame sf, vec4 duv) {
         }
         // The jobs, one cell evaluation a step: the samples' rays (sample k: the walk's ray moved by its
         // offset, walked from the walk's cell on), then every query's light ray (the queries whose answer
-        // is known answered on the way).
+        // is known answered on the way). Each step evaluates the cell a trace stopped at, then walks on:
+        // that trace to its next cell, or, where it is over, the next jobs' until one stops at a cell.
+        // A trace that ends in its walk takes no step of its own (on llvmpipe a step runs the whole
+        // masked cell evaluation for any lane that only walks).
         int k = 0;
         int hits = 0;
         int q0 = gQ_n;
@@ -652,10 +655,46 @@ DetailHit detail_aa_exact(SurfaceFrame sf, vec4 duv) {
         bool tracing = false;
         int steps = 0;
         Tracer t;
+        bool pending = false;  // t stopped at a cell to evaluate (tcr, tc)
+        CellRay tcr;
+        vec4 tc;
         for (int job = 0; job < (CONFIG_AA_SAMPLES + AA_QUERIES) * (CONFIG_MAX_STEPS + 2); ++job) {
-            bool sampling = sample_cell && k < CONFIG_AA_SAMPLES;
-            if (!tracing) {
-                if (sampling) {
+            if (pending) {
+                vec4 info;
+                float th = cell_first_hit(tc, tcr.r, tcr.t_in, tcr.t_out, t.w.dir, false, t.last_sub, info);
+                tracer_hit(t, tcr, th, info);
+                ++steps;
+                pending = false;
+            }
+            for (int leg = 0; leg <= CONFIG_AA_SAMPLES + AA_QUERIES; ++leg) {
+                if (tracing && !t.done && steps <= CONFIG_MAX_STEPS && tracer_walk(t, tcr, tc)) {
+                    pending = true;
+                    break;
+                }
+                if (tracing) {
+                    // the trace is over
+                    if (sample_cell && k < CONFIG_AA_SAMPLES) {
+                        if (t.tr.found) {
+#if VARIANT_SHADOWS
+                            aa_query(t.tr.pos, t.tr.info, -1.0);
+#else
+                            part += shade_point(sf, t.tr.pos, t.tr.info, 1.0).color;
+#endif
+                            ++hits;
+                            pick_offer(pick, share, t.tr.pos, t.tr.info);
+                        }
+                        ++k;
+                    }
+#if VARIANT_SHADOWS
+                    else {
+                        gQ_lit[q] = aa_verdict(t.tr, q);
+                        ++q;
+                    }
+#endif
+                    tracing = false;
+                }
+                // the next job
+                if (sample_cell && k < CONFIG_AA_SAMPLES) {
                     vec2 o = u_aa_offsets[k];
                     Walk wk = w;
                     wk.uv0 += o.x * duv.xy + o.y * duv.zw;
@@ -678,35 +717,7 @@ DetailHit detail_aa_exact(SurfaceFrame sf, vec4 duv) {
                     if (!tracing) break;
                 }
             }
-            CellRay tcr;
-            vec4 tc;
-            if (steps <= CONFIG_MAX_STEPS && tracer_walk(t, tcr, tc)) {
-                vec4 info;
-                float th = cell_first_hit(tc, tcr.r, tcr.t_in, tcr.t_out, t.w.dir, false, t.last_sub, info);
-                tracer_hit(t, tcr, th, info);
-                ++steps;
-                if (!t.done) continue;
-            }
-            // the trace is over
-            if (sampling) {
-                if (t.tr.found) {
-#if VARIANT_SHADOWS
-                    aa_query(t.tr.pos, t.tr.info, -1.0);
-#else
-                    part += shade_point(sf, t.tr.pos, t.tr.info, 1.0).color;
-#endif
-                    ++hits;
-                    pick_offer(pick, share, t.tr.pos, t.tr.info);
-                }
-                ++k;
-            }
-#if VARIANT_SHADOWS
-            else {
-                gQ_lit[q] = aa_verdict(t.tr, q);
-                ++q;
-            }
-#endif
-            tracing = false;
+            if (!pending) break;
         }
         if (sample_cell && hits > 0) {
 #if VARIANT_SHADOWS
