@@ -46,7 +46,7 @@ class _Model(BaseModel):
 class Profile(_Model):
     """A cross-section: a polyline of ``(offset, height)`` points whose two ends lie on the base surface."""
 
-    points: list[tuple[ProfileCoord, ProfileCoord]] = Field(min_length=2)
+    points: list[tuple[ProfileCoord, ProfileCoord]] = Field(min_length=2, max_length=tol.PROFILE_POINT_LIMIT)
 
     @field_validator("points")
     @classmethod

@@ -95,6 +95,9 @@ REF_LIMIT = 65536
 MATERIAL_LIMIT = 256
 #: perturbation texels (12 bits in the element flags): also the mask of that field
 PERTURBATION_LIMIT = 4095
+#: points of a profile: the shader names a boundary's facet by its profile edge below 4091 (detail_csg.glsl's
+#: facet codes, whose kinds from 4091 on are the other facets)
+PROFILE_POINT_LIMIT = 4090
 #: grid cell flags (the cell's alpha channel)
 CELL_ISOLATED, CELL_MULTI, CELL_SPECIAL, CELL_CROSSING, CELL_QUAD = 1, 2, 4, 8, 16
 #: element flags (first texel's red channel): bits 0-1, then q1, q2 (5 bits each) and the perturbation

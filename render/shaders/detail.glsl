@@ -67,15 +67,18 @@ struct Trace {
     vec4 info;     // facet normal (texture space, any orientation), element record texel (-1 base)
 };
 
-// Evaluate the elements of one cell over [ta, tb] of ray r; xref: where the frames are taken.
-float eval_cell(vec4 cell, Ray r, float ta, float tb, vec2 xref, out vec4 info, out bool refine) {
+// Evaluate the elements of one cell over [ta, tb] of ray r; xref: where the frames are taken. info: the
+// entry's facet (the base's without an entry); without an entry, last: the facet of the subtraction
+// reaching farthest, if any (has_last).
+float eval_cell(vec4 cell, Ray r, float ta, float tb, vec2 xref, out vec4 info, out bool refine,
+                out vec4 last, out bool has_last) {
     gA_n = 0;
     gS_n = 0;
     refine = false;
     vec2 range = vec2(ta, tb);
     // Base = { h < 0 } is solid until subtracted
     vec2 base = height_range(r, false);
-    push_global(true, base, vec4(0.0, 0.0, 1.0, -1.0), range);
+    push_global(true, base, -1.0, range);
     int count = min(int(cell.g), CONFIG_MAX_LIST);
     int list[CONFIG_MAX_LIST];
     // Every listed element's frame and profile scale first, and whether it can reach the ray over the
@@ -113,10 +116,14 @@ float eval_cell(vec4 cell, Ray r, float ta, float tb, vec2 xref, out vec4 info, 
         int pos = end < 0 ? i : sp.cap_pos[end];
         int rec = list[pos];
         Element e = load_element(rec);
-        if (end < 0) sp = element_span(e, rec, i, count, list, r);
-        element_intervals(end < 0 ? 0 : 1, e, rec, fr[pos], sg[pos], r);
         if (end < 0) {
-            push_clipped(sp.range, sp.c0, sp.c1, range);
+            sp = element_span(e, rec, i, count, list, r);
+            gSpan[2 * i] = sp.c0;
+            gSpan[2 * i + 1] = sp.c1;
+        }
+        element_intervals(end < 0 ? 0 : 1, e, pos, fr[pos], sg[pos], r);
+        if (end < 0) {
+            push_clipped(sp.range, facet_code(i, FACET_SPAN_LO), facet_code(i, FACET_SPAN_HI), range);
         } else {
             push_capped(sp.beyond[end], range);
         }
@@ -134,11 +141,22 @@ float eval_cell(vec4 cell, Ray r, float ta, float tb, vec2 xref, out vec4 info, 
         int rec = list[i];
         Element e = load_element(rec);
         Span sp = element_span(e, rec, i, count, list, r);
-        element_intervals(0, e, rec, fr[i], sg[i], r);
-        push_clipped(sp.range, sp.c0, sp.c1, range);
+        gSpan[2 * i] = sp.c0;
+        gSpan[2 * i + 1] = sp.c1;
+        element_intervals(0, e, i, fr[i], sg[i], r);
+        push_clipped(sp.range, facet_code(i, FACET_SPAN_LO), facet_code(i, FACET_SPAN_HI), range);
     }
 #endif
-    return first_entry(ta, info);
+    // one facet decoded: the entry's, or without one the farthest subtraction's (-2: none)
+    float code;
+    float t = first_entry(ta, code);
+    if (t >= BIG) code = last_subtraction(-2.0);
+    int pos = code < 0.0 ? 0 : int(code) / int(FACET_STRIDE);
+    vec4 decoded = facet_info(code, list[pos], fr[pos], sg[pos]);
+    info = t < BIG ? decoded : vec4(0.0, 0.0, 1.0, -1.0);
+    last = decoded;
+    has_last = t >= BIG && code > -1.5;
+    return t;
 }
 
 #if PROBE_PERTURBED
@@ -412,13 +430,15 @@ float cell_first_hit(vec4 c, Ray r, float t_in, float t_out, vec3 dir, bool prob
         }
         vec4 info2;
         bool refine2;
-        float t2 = eval_cell(c, r, er.x, er.y, r.o + tx * r.d, info2, refine2);
+        vec4 last2;
+        bool has_last2;
+        float t2 = eval_cell(c, r, er.x, er.y, r.o + tx * r.d, info2, refine2, last2, has_last2);
         bool piece_done = true;
         if (step == STEP_PIECE) {
             t_hit = t2;
             info = info2;
             refine = refine2;
-            if (t_hit >= BIG) last_sub = last_subtraction(last_sub);
+            if (t_hit >= BIG && has_last2) last_sub = last2;
 #if HAS_QUADRATIC || HAS_PERTURBATION
             step = STEP_REFINE;
             pass = 0;

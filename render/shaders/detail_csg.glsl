@@ -19,27 +19,46 @@ uniform int u_point_limit;  // CONFIG_MAX_HITS - 1
 // extended by as much before their start, so rounding never opens a gap between two abutting pieces.
 const float T_EPS = 2e-6;
 
-// A boundary of an interval: the texture-space normal of the facet (any orientation) and the texel
-// index of the element record it belongs to (-1: the base plane).
-// Intervals of one element, two slots (an element and its cap), additions (A) and subtractions (S).
+// A boundary of an interval has a facet: its info is the texture-space normal of the facet (any
+// orientation) and the texel index of the element record it belongs to (-1: the base plane). The
+// intervals carry a facet code instead (one float), and only the facets eval_cell returns are decoded
+// (facet_info): on llvmpipe every write to and read from these arrays is split lane by lane, and four
+// floats a boundary made it 0.7-0.9x slower. A code is -1 (the base plane: info (0, 0, 1, -1)) or
+// pos * FACET_STRIDE + kind, pos the element's position in the cell's list and kind the edge index of
+// its profile (the edge from point kind to the next), or one of:
+const float FACET_STRIDE = 4096.0;
+const int FACET_ELEMENT_BASE = 4091;  // (0, 0, 1): the element's intervals clipped at h = 0
+const int FACET_SPAN_LO = 4092;       // the element's span clip at its lower end (Span.c0)
+const int FACET_SPAN_HI = 4093;       // ... at its upper end (Span.c1)
+const int FACET_WEDGE_LO = 4094;      // the subtraction wedge's sides: -N
+const int FACET_WEDGE_HI = 4095;      // ... and N (N: the profile plane's x axis)
+
+float facet_code(int pos, int kind) {
+    return float(pos) * FACET_STRIDE + float(kind);
+}
+
+// Intervals of one element, two slots (an element and its cap), additions (A) and subtractions (S),
+// with the facet codes at their ends.
 int nA[2];
 int nS[2];
 vec2 rA[2 * HITS];
-vec4 rA0[2 * HITS];
-vec4 rA1[2 * HITS];
+float rA0[2 * HITS];
+float rA1[2 * HITS];
 vec2 rS[2 * HITS];
-vec4 rS0[2 * HITS];
-vec4 rS1[2 * HITS];
+float rS0[2 * HITS];
+float rS1[2 * HITS];
 
-// Accumulated over the cell: additions with the info of their start, subtractions with that of their end.
+// Accumulated over the cell: additions with the facet code of their start, subtractions with that of
+// their end; the span clip infos of the cell's elements, two per list position.
 int gA_n;
 int gS_n;
 vec2 gA[SEGS];
-vec4 gA_info[SEGS];
+float gA_info[SEGS];
 vec2 gS[SEGS];
-vec4 gS_info[SEGS];
+float gS_info[SEGS];
+vec4 gSpan[2 * CONFIG_MAX_LIST];
 
-void push_raw(int slot, bool add, vec2 iv, vec4 i0, vec4 i1) {
+void push_raw(int slot, bool add, vec2 iv, float i0, float i1) {
     if (iv.x >= iv.y) return;
     if (add) {
         if (nA[slot] >= HITS) return;
@@ -52,8 +71,8 @@ void push_raw(int slot, bool add, vec2 iv, vec4 i0, vec4 i1) {
     }
 }
 
-// Intersect [iv] (with infos at its ends) with a clip range (with the clip planes' infos).
-void clip_interval(inout vec2 iv, inout vec4 i0, inout vec4 i1, vec2 range, vec4 c0, vec4 c1) {
+// Intersect [iv] (with facet codes at its ends) with a clip range (with the clip planes' codes).
+void clip_interval(inout vec2 iv, inout float i0, inout float i1, vec2 range, float c0, float c1) {
     if (range.x > iv.x) { iv.x = range.x; i0 = c0; }
     if (range.y < iv.y) { iv.y = range.y; i1 = c1; }
 }
@@ -86,9 +105,9 @@ bool profile_reaches(Element e, Frame f, float sigma, Ray r, vec2 range) {
     return profile_reaches_widened(e, f, sigma, r, range, 0.0);
 }
 
-// All ray / profile intervals of element e (record at texel rec) in slot `slot`, in the frame f, with
-// the profile scale sigma (perturbation_scale at f.s).
-void element_intervals(int slot, Element e, int rec, Frame f, float sigma, Ray r) {
+// All ray / profile intervals of element e (at position pos in the cell's list) in slot `slot`, in the
+// frame f, with the profile scale sigma (perturbation_scale at f.s).
+void element_intervals(int slot, Element e, int pos, Frame f, float sigma, Ray r) {
     nA[slot] = 0;
     nS[slot] = 0;
     if (sigma <= 1e-9) return;
@@ -103,13 +122,13 @@ void element_intervals(int slot, Element e, int rec, Frame f, float sigma, Ray r
     vec2 nrm = vec2(r.hB, -dd);
     float inv = 1.0 / max(dot(D, D), 1e-30);
     float t_base = abs(r.hB) > 1e-20 ? -r.hA / r.hB : BIG;
-    vec4 base_info = vec4(0.0, 0.0, 1.0, float(rec));
+    float base_info = facet_code(pos, FACET_ELEMENT_BASE);
 
     // the bound is a uniform (u_point_limit = CONFIG_MAX_HITS - 1, set by the renderer) rather than the
     // constant: with a small constant bound the compiler unrolls the facet loops (llvmpipe: 1.6x slower)
     int n = min(int(data_texel(e.profile).x), u_point_limit);
     float ct[HITS];
-    vec2 cn[HITS];
+    float cn[HITS];  // the crossing's facet code
     int nc = 0;
 #if HAS_PROTRUSION
     // the mouth's crossings (where the profile's open polyline crosses h = 0), for the wedge below
@@ -140,8 +159,7 @@ void element_intervals(int slot, Element e, int rec, Frame f, float sigma, Ray r
         if ((sp >= 0.0) != (sq >= 0.0) && nc < HITS) {
             vec2 X = p + (q - p) * (sp / (sp - sq));
             float t = closing && t_base < BIG ? t_base : dot(X - P0, D) * inv;
-            vec2 ed = q - p;
-            vec2 n2 = vec2(-ed.y, ed.x);
+            float n2 = facet_code(pos, i);  // (facet_info: the edge's normal)
             // insertion sort by t
             int j = nc;
             while (j > 0 && ct[j - 1] > t) { ct[j] = ct[j - 1]; cn[j] = cn[j - 1]; --j; }
@@ -156,16 +174,16 @@ void element_intervals(int slot, Element e, int rec, Frame f, float sigma, Ray r
     vec2 below = height_range(r, false);
     for (int k = 0; k + 1 < nc; k += 2) {
         vec2 iv = vec2(ct[k], ct[k + 1]);
-        vec4 i0 = vec4(normalize(cn[k].x * Nx + vec3(0.0, 0.0, cn[k].y)), float(rec));
-        vec4 i1 = vec4(normalize(cn[k + 1].x * Nx + vec3(0.0, 0.0, cn[k + 1].y)), float(rec));
+        float i0 = cn[k];
+        float i1 = cn[k + 1];
 #if HAS_PROTRUSION
         if (u_h_top > 0.0) {  // (the generic variant on a scene without additions: nothing to add)
-            vec2 a = iv; vec4 a0 = i0; vec4 a1 = i1;
+            vec2 a = iv; float a0 = i0; float a1 = i1;
             clip_interval(a, a0, a1, above, base_info, base_info);
             push_raw(slot, true, a, a0, a1);
         }
 #endif
-        vec2 s = iv; vec4 s0 = i0; vec4 s1 = i1;
+        vec2 s = iv; float s0 = i0; float s1 = i1;
         clip_interval(s, s0, s1, below, base_info, base_info);
         push_raw(slot, false, s, s0, s1);
     }
@@ -175,8 +193,8 @@ void element_intervals(int slot, Element e, int rec, Frame f, float sigma, Ray r
     if (u_h_top <= 0.0) return;
     for (int k = 0; k + 1 < no; k += 2) {
         vec2 iv;
-        vec4 i0 = vec4(-Nx, float(rec));
-        vec4 i1 = vec4(Nx, float(rec));
+        float i0 = facet_code(pos, FACET_WEDGE_LO);
+        float i1 = facet_code(pos, FACET_WEDGE_HI);
         if (abs(dd) < 1e-12) {
             iv = (d0 >= ox[k] && d0 <= ox[k + 1]) ? vec2(-BIG, BIG) : vec2(BIG, -BIG);
         } else {
@@ -281,7 +299,7 @@ Span element_span(Element e, int rec, int i, int count, int list[CONFIG_MAX_LIST
 
 // Intervals are clipped to the cell's range; subtractions reach a little before it, so a subtraction
 // that ends exactly on the cell's entry boundary still names the facet the ray enters the solid through.
-void push_global(bool add, vec2 iv, vec4 info, vec2 cell) {
+void push_global(bool add, vec2 iv, float info, vec2 cell) {
     iv.x = max(iv.x, add ? cell.x : cell.x - 8.0 * T_EPS);
     iv.y = min(iv.y, cell.y);
     if (iv.x >= iv.y) return;
@@ -292,15 +310,15 @@ void push_global(bool add, vec2 iv, vec4 info, vec2 cell) {
     }
 }
 
-// Push slot 0's intervals clipped to `range` (infos c0 / c1 at clipped ends).
-void push_clipped(vec2 range, vec4 c0, vec4 c1, vec2 cell) {
+// Push slot 0's intervals clipped to `range` (codes c0 / c1 at clipped ends).
+void push_clipped(vec2 range, float c0, float c1, vec2 cell) {
     for (int k = 0; k < nA[0]; ++k) {
-        vec2 iv = rA[k]; vec4 i0 = rA0[k]; vec4 i1 = rA1[k];
+        vec2 iv = rA[k]; float i0 = rA0[k]; float i1 = rA1[k];
         clip_interval(iv, i0, i1, range, c0, c1);
         push_global(true, iv, i0, cell);
     }
     for (int k = 0; k < nS[0]; ++k) {
-        vec2 iv = rS[k]; vec4 i0 = rS0[k]; vec4 i1 = rS1[k];
+        vec2 iv = rS[k]; float i0 = rS0[k]; float i1 = rS1[k];
         clip_interval(iv, i0, i1, range, c0, c1);
         push_global(false, iv, i1, cell);
     }
@@ -316,16 +334,16 @@ void push_capped(vec2 beyond, vec2 cell) {
         int nb = add ? nA[1] : nS[1];
         for (int a = 0; a < na; ++a) {
             vec2 ia = add ? rA[a] : rS[a];
-            vec4 a0 = add ? rA0[a] : rS0[a];
-            vec4 a1 = add ? rA1[a] : rS1[a];
+            float a0 = add ? rA0[a] : rS0[a];
+            float a1 = add ? rA1[a] : rS1[a];
             clip_interval(ia, a0, a1, beyond, a0, a1);
             if (ia.x >= ia.y) continue;
             for (int b = 0; b < nb; ++b) {
                 int kb = HITS + b;
                 vec2 ib = add ? rA[kb] : rS[kb];
-                vec4 b0 = add ? rA0[kb] : rS0[kb];
-                vec4 b1 = add ? rA1[kb] : rS1[kb];
-                vec2 iv = ia; vec4 i0 = a0; vec4 i1 = a1;
+                float b0 = add ? rA0[kb] : rS0[kb];
+                float b1 = add ? rA1[kb] : rS1[kb];
+                vec2 iv = ia; float i0 = a0; float i1 = a1;
                 clip_interval(iv, i0, i1, ib, b0, b1);
                 push_global(add, iv, add ? i0 : i1, cell);
             }
@@ -346,10 +364,10 @@ bool in_solid(float x) {
     return true;
 }
 
-// The first entry into the solid among the accumulated intervals: t (BIG if none) and its info.
-float first_entry(float cell_start, out vec4 info) {
+// The first entry into the solid among the accumulated intervals: t (BIG if none) and its facet code.
+float first_entry(float cell_start, out float info) {
     float best = BIG;
-    info = vec4(0.0, 0.0, 1.0, -1.0);
+    info = -1.0;
     for (int k = 0; k < gA_n; ++k) {
         float c = gA[k].x;
         if (c < best && in_solid(c + T_EPS)) { best = c; info = gA_info[k]; }
@@ -362,11 +380,34 @@ float first_entry(float cell_start, out vec4 info) {
     return best < BIG ? max(best, cell_start) : best;
 }
 
-// The info of the accumulated subtraction reaching farthest along the ray (or `keep` if none).
-vec4 last_subtraction(vec4 keep) {
+// The facet code of the accumulated subtraction reaching farthest along the ray (or `keep` if none).
+float last_subtraction(float keep) {
     float far = -BIG;
     for (int k = 0; k < gS_n; ++k) {
         if (gS[k].y > far) { far = gS[k].y; keep = gS_info[k]; }
     }
     return keep;
+}
+
+// The info of facet code `code` of the cell's evaluation (list: the cell's element records, fr / sg:
+// their frames and profile scales, as element_intervals had them): the same numbers element_intervals
+// and element_span would have given the boundary.
+vec4 facet_info(float code, int rec, Frame f, float sigma) {
+    if (code < 0.0) return vec4(0.0, 0.0, 1.0, -1.0);
+    int c = int(code);
+    int pos = c / int(FACET_STRIDE);
+    int kind = c - pos * int(FACET_STRIDE);
+    vec3 Nx = vec3(-f.T.y, f.T.x, 0.0);
+    if (kind == FACET_ELEMENT_BASE) return vec4(0.0, 0.0, 1.0, float(rec));
+    if (kind == FACET_SPAN_LO || kind == FACET_SPAN_HI) return gSpan[2 * pos + kind - FACET_SPAN_LO];
+    if (kind == FACET_WEDGE_LO) return vec4(-Nx, float(rec));
+    if (kind == FACET_WEDGE_HI) return vec4(Nx, float(rec));
+    // a profile edge: its normal in the profile plane, as element_intervals (points as it read them)
+    int profile = u_sections.x + int(data_texel(rec).g) % REF_LIMIT;  // load_element's e.profile
+    int n = min(int(data_texel(profile).x), u_point_limit);
+    vec2 p = sigma * profile_point(profile, kind);
+    vec2 q = sigma * profile_point(profile, kind == n - 1 ? 0 : kind + 1);
+    vec2 ed = q - p;
+    vec2 n2 = vec2(-ed.y, ed.x);
+    return vec4(normalize(n2.x * Nx + vec3(0.0, 0.0, n2.y)), float(rec));
 }

@@ -41,6 +41,11 @@ BAD = {
         _doc(profiles={"v": {"points": [[-0.02, 0], [0.02, -0.02], [-0.02, -0.02], [0.02, 0]]}}),
         "profiles.v.points"),
     "flat profile": (_doc(profiles={"v": {"points": [[-0.02, 0], [0.02, 0]]}}), "profiles.v.points"),
+    # (the shader names a facet by its profile edge, below PROFILE_POINT_LIMIT)
+    "too many profile points": (
+        _doc(profiles={"v": {"points": [[-0.02, 0]] + [[-0.02 + 0.04 * i / 4100, -0.01] for i in range(1, 4100)]
+                                  + [[0.02, 0]]}}),
+        "profiles.v.points"),
     "far outside": (_doc(**{"paths/0/start": [1e6, 0.5]}), "paths[0].start"),
     "bad segment kind": (_doc(**{"paths/0/segments/0": {"kind": "arc", "to": [0.5, 0.5]}}), "paths[0].segments[0]"),
     "unknown field": (_doc(**{"paths/0/colour": "red"}), "paths[0].colour"),
