@@ -389,9 +389,9 @@ float last_subtraction(float keep) {
     return keep;
 }
 
-// The info of facet code `code` of the cell's evaluation (list: the cell's element records, fr / sg:
-// their frames and profile scales, as element_intervals had them): the same numbers element_intervals
-// and element_span would have given the boundary.
+// The info of facet code `code` of the cell's evaluation, given the record, frame and profile scale of
+// the element at the code's list position (as element_intervals had them): the same numbers
+// element_intervals and element_span gave the boundary (the span clips' kept in gSpan).
 vec4 facet_info(float code, int rec, Frame f, float sigma) {
     if (code < 0.0) return vec4(0.0, 0.0, 1.0, -1.0);
     int c = int(code);
