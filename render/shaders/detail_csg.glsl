@@ -22,8 +22,8 @@ const float T_EPS = 2e-6;
 // A boundary of an interval has a facet: its info is the texture-space normal of the facet (any
 // orientation) and the texel index of the element record it belongs to (-1: the base plane). The
 // intervals carry a facet code instead (one float), and only the facets eval_cell returns are decoded
-// (facet_info): on llvmpipe every write to and read from these arrays is split lane by lane, and four
-// floats a boundary made it 0.7-0.9x slower. A code is -1 (the base plane: info (0, 0, 1, -1)) or
+// (facet_info): on llvmpipe every write to and read from these arrays is split lane by lane, and with four
+// floats a boundary point sampling took 1.2-1.4x as long on the letters and the sphere. A code is -1 (the base plane: info (0, 0, 1, -1)) or
 // pos * FACET_STRIDE + kind, pos the element's position in the cell's list and kind the edge index of
 // its profile (the edge from point kind to the next), or one of:
 const float FACET_STRIDE = 4096.0;
@@ -112,7 +112,6 @@ void element_intervals(int slot, Element e, int pos, Frame f, float sigma, Ray r
     nS[slot] = 0;
     if (sigma <= 1e-9) return;
     vec2 N2 = vec2(-f.T.y, f.T.x);
-    vec3 Nx = vec3(N2, 0.0);  // profile x axis in texture space
     float d0 = dot(r.o - f.c, N2);
     float dd = dot(r.d, N2);
     // the ray in the profile plane: P0 + t D; its normal nrm gives every vertex's side (the 1D position
@@ -135,8 +134,8 @@ void element_intervals(int slot, Element e, int pos, Frame f, float sigma, Ray r
     float ox[HITS];
     int no = 0;
 #endif
-    // the points two a texel (profile_point), each texel read once: its second point is point i + 1
-    // when i + 1 is odd
+    // two points a texel (profile_point), each texel read once: point i + 1 is its texel's second when
+    // i + 1 is odd
     vec4 pair = data_texel(e.profile + 2);
     vec2 first = sigma * pair.xy;
     vec2 p = first;
@@ -397,7 +396,7 @@ vec4 facet_info(float code, int rec, Frame f, float sigma) {
     int c = int(code);
     int pos = c / int(FACET_STRIDE);
     int kind = c - pos * int(FACET_STRIDE);
-    vec3 Nx = vec3(-f.T.y, f.T.x, 0.0);
+    vec3 Nx = vec3(-f.T.y, f.T.x, 0.0);  // the profile plane's x axis in texture space
     if (kind == FACET_ELEMENT_BASE) return vec4(0.0, 0.0, 1.0, float(rec));
     if (kind == FACET_SPAN_LO || kind == FACET_SPAN_HI) return gSpan[2 * pos + kind - FACET_SPAN_LO];
     if (kind == FACET_WEDGE_LO) return vec4(-Nx, float(rec));
