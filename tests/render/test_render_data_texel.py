@@ -11,6 +11,7 @@ import moderngl
 import numpy as np
 import pytest
 
+from path_detail.render.context import parking_framebuffer
 from path_detail.render.program import SHADER_DIR, build_program
 
 PROBE = """#version 430 core
@@ -39,10 +40,8 @@ def probe_program(ctx, tmp_path_factory):
         shutil.copy(source, directory / source.name)
     (directory / "probe_data_texel.glsl").write_text(PROBE, encoding="utf-8")
     program = build_program(ctx, "probe_data_texel.glsl", "probe_data_texel.glsl", None, directory)
-    parking = ctx.simple_framebuffer((1, 1))  # bound before a test's framebuffer is released
-    yield program, parking
-    for obj in (program, parking):
-        obj.release()
+    yield program
+    program.release()
 
 
 # widths: one column; small primes; just below and above powers of two; the largest texture side llvmpipe
@@ -50,7 +49,6 @@ def probe_program(ctx, tmp_path_factory):
 @pytest.mark.parametrize("width, height", [(1, 37), (3, 29), (11, 10), (255, 9), (257, 9), (4093, 5),
                                           (16381, 3)])
 def test_every_texel_is_read_at_its_index(ctx, probe_program, width, height):
-    probe_program, parking = probe_program
     if width > ctx.info["GL_MAX_TEXTURE_SIZE"]:
         pytest.skip("wider than this context's textures")
     n = width * height
@@ -70,7 +68,7 @@ def test_every_texel_is_read_at_its_index(ctx, probe_program, width, height):
         fbo.use()
         vao.render(moderngl.TRIANGLES, vertices=3)
         got = np.frombuffer(fbo.read(components=4, dtype="f4"), np.float32).reshape(-1, 4)[:n]
-        parking.use()
+        parking_framebuffer(ctx).use()  # (never leave a released framebuffer bound: as Renderer.release)
     finally:
         for obj in (vao, fbo, target, data):
             obj.release()
