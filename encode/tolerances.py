@@ -111,12 +111,13 @@ REL_NONE, REL_CORNER, REL_TJUNCTION, REL_CAP = 0, 1, 2, 3
 #: relation sides
 SIDE_NONE, SIDE_LEFT, SIDE_RIGHT, SIDE_BOTH = 0, 1, 2, 3
 
-#: every name above the shader sees, as ``const int NAME = value;`` in ``generated_constants.glsl``
 #: --aa's far views (docs/geometry.md "Far views"): the footprint, its longer side in grid cells, where the
 #: far-view pyramid starts to be blended in; the renderer leaves the pyramid's code out of a frame whose
 #: footprints all stay below it (``render.renderer.footprint_cells_bound``)
 FAR_BLEND_START = 1.5
 
+#: every name above the shader sees, as ``const int NAME = value;`` (``const float`` for a float) in
+#: ``generated_constants.glsl``
 SHADER_CONSTANTS = (
     "REF_LIMIT", "PERTURBATION_LIMIT", "FAR_BLEND_START",
     "CELL_ISOLATED", "CELL_MULTI", "CELL_SPECIAL", "CELL_CROSSING", "CELL_QUAD",

@@ -35,14 +35,15 @@ from .program import build_program
 _COMPONENTS = dict(zip(VERTEX_ATTRIBUTES, (int(f[0]) for f in VERTEX_FORMAT.split()), strict=True))
 
 
+def mesh_buffers(ctx: moderngl.Context, mesh: MeshData) -> tuple[moderngl.Buffer, moderngl.Buffer]:
+    """``(vbo, ibo)``: the mesh's interleaved vertices (``VERTEX_FORMAT``) and its triangles."""
+    return ctx.buffer(mesh.interleaved().tobytes()), ctx.buffer(mesh.faces.astype(np.uint32).tobytes())
+
+
 def mesh_vertex_array(ctx: moderngl.Context, program: moderngl.Program, mesh: MeshData, buffers=None):
     """``(vao, vbo, ibo)`` drawing ``mesh`` with ``program``; attributes the program does not use are
-    skipped. ``buffers``: the ``(vbo, ibo)`` of an earlier call, shared instead of new ones."""
-    if buffers is None:
-        vbo = ctx.buffer(mesh.interleaved().tobytes())
-        ibo = ctx.buffer(mesh.faces.astype(np.uint32).tobytes())
-    else:
-        vbo, ibo = buffers
+    skipped. ``buffers``: ``(vbo, ibo)`` from :func:`mesh_buffers` to share, instead of new ones."""
+    vbo, ibo = buffers if buffers is not None else mesh_buffers(ctx, mesh)
     parts, names = [], []
     for name in VERTEX_ATTRIBUTES:
         n = _COMPONENTS[name]
@@ -333,8 +334,7 @@ class Renderer(ProgramOwner):
         self._near = False  # the last view's variant is the one without the pyramid
         self._near_key = b""  # ... and its view-projection matrix
         self._programs: dict[bool, tuple[moderngl.Program, moderngl.VertexArray]] = {}
-        self._vbo = self.ctx.buffer(mesh.interleaved().tobytes())
-        self._ibo = self.ctx.buffer(mesh.faces.astype(np.uint32).tobytes())
+        self._vbo, self._ibo = mesh_buffers(self.ctx, mesh)
         self._make_framebuffers(size)
         self._textures: list[moderngl.Texture] = []
         if detail is not None:
