@@ -87,6 +87,12 @@ float eval_cell(vec4 cell, Ray r, float ta, float tb, vec2 xref, out vec4 info, 
     // busiest lane needs: skipping inside the loop would save nothing.)
     Frame fr[CONFIG_MAX_LIST];
     float sg[CONFIG_MAX_LIST];
+#if SIGMA_SLOPE
+    float sl[CONFIG_MAX_LIST];  // d sigma / ds at the frame
+#define SLOPE(i) sl[i]
+#else
+#define SLOPE(i) 0.0
+#endif
     bool reach[CONFIG_MAX_LIST];
     int keep[CONFIG_MAX_LIST];
     int nk = 0;
@@ -99,8 +105,15 @@ float eval_cell(vec4 cell, Ray r, float ta, float tb, vec2 xref, out vec4 info, 
         if (!e.cap) refine = refine || e.quad || e.perturbation >= 0;
 #endif
         fr[i] = element_frame(e, xref);
+#if SIGMA_SLOPE
+        vec2 ss = perturbation_scale_slope(e.perturbation, fr[i].s);
+        sg[i] = ss.x;
+        sl[i] = ss.y;
+        reach[i] = sg[i] > 1e-9 && profile_reaches(e, fr[i], sigma_over(fr[i], sg[i], sl[i], r, range), r, range);
+#else
         sg[i] = perturbation_scale(e.perturbation, fr[i].s);
         reach[i] = profile_reaches(e, fr[i], sg[i], r, range);
+#endif
         // a cap element claims nothing alone: intersected with its ending element's intervals below
         if (reach[i] && !e.cap) keep[nk++] = i;
     }
@@ -121,7 +134,7 @@ float eval_cell(vec4 cell, Ray r, float ta, float tb, vec2 xref, out vec4 info, 
             gSpan[2 * i] = sp.c0;
             gSpan[2 * i + 1] = sp.c1;
         }
-        element_intervals(end < 0 ? 0 : 1, e, pos, fr[pos], sg[pos], r);
+        element_intervals(end < 0 ? 0 : 1, e, pos, fr[pos], sg[pos], SLOPE(pos), r);
         if (end < 0) {
             push_clipped(sp.range, facet_code(i, FACET_SPAN_LO), facet_code(i, FACET_SPAN_HI), range);
         } else {
@@ -143,7 +156,7 @@ float eval_cell(vec4 cell, Ray r, float ta, float tb, vec2 xref, out vec4 info, 
         Span sp = element_span(e, rec, i, count, list, r);
         gSpan[2 * i] = sp.c0;
         gSpan[2 * i + 1] = sp.c1;
-        element_intervals(0, e, i, fr[i], sg[i], r);
+        element_intervals(0, e, i, fr[i], sg[i], SLOPE(i), r);
         push_clipped(sp.range, facet_code(i, FACET_SPAN_LO), facet_code(i, FACET_SPAN_HI), range);
     }
 #endif
@@ -157,33 +170,33 @@ float eval_cell(vec4 cell, Ray r, float ta, float tb, vec2 xref, out vec4 info, 
     last = decoded;
     has_last = t >= BIG && code > -1.5;
     return t;
+#undef SLOPE
 }
 
 #if PROBE_PERTURBED
-// a perturbed element's hit: samples of the ray before it checked for solid, uniform then closing in
-// geometrically, and bisection steps
+// a perturbed element's piece without a (solid) hit of the model: samples of the ray checked for solid,
+// and bisection steps
 const int PERTURBED_SAMPLES = 2;
-const int PERTURBED_APPROACH = 4;
 const int PERTURBED_BISECT = 10;
-const int PERTURBED_STEPS = 2 + PERTURBED_SAMPLES + PERTURBED_APPROACH + PERTURBED_BISECT;
+const int PERTURBED_STEPS = 2 + PERTURBED_SAMPLES + PERTURBED_BISECT;
 
-// A perturbed element's profile changes along the ray, so the local model's first entry, even with
-// its frames settled at the hit, can lie past solid the ray met earlier, or on no solid at all (the
-// model can also miss the piece's solid altogether). Membership with every frame taken at the point
-// itself is exact, so: check the point just past the model's hit; then sample the piece from its start
-// pa, uniformly up to the hit (to the piece's end pb without one) and closing in on the hit; bisect to
-// the first solid point found; its facet is the one the local model with frames there enters through,
-// looking back by up to 1e-4. A state machine stepped by cell_first_hit's loop, one evaluation of the
-// cell per step (probe_t gives the step's point, probe_step reads the evaluation), so the shader
-// compiles one copy of eval_cell for the whole cell.
+// A perturbed element's profile changes along the ray. The local model takes its scale as linear
+// along the ray (SIGMA_SLOPE, detail_csg.glsl), right to second order, but a sine's curvature can still
+// put the model's entry on no solid at all, or make it miss the piece's solid. Membership with every
+// frame taken at the point itself is exact, so: the point just past the model's hit is checked, and a
+// solid one is the hit. Otherwise (and in a piece where the model finds nothing) the piece is sampled
+// uniformly from its start pa to its end pb and bisected to the first solid point found; its facet is
+// the one the local model with frames there enters through, looking back by up to 1e-4. (With the scale
+// constant, the verified hits were also checked for solid just before them, at four points closing in:
+// with the slope model that changed no pixel of the sine tests, at twice the frame's time.) A state
+// machine stepped by cell_first_hit's loop, one evaluation of the cell per step (probe_t gives the
+// step's point, probe_step reads the evaluation), so the shader compiles one copy of eval_cell for the
+// whole cell.
 struct Probe {
-    bool hit;      // the model's hit t_hit is solid
-    float end;     // the uniform samples' end
+    float end;     // the piece's end
     float lo;      // last point known outside the solid
     float hi;      // first point known inside
-    float gap;
-    int n_uniform;
-    int phase;     // 0 the hit, 1 uniform samples, 2 closing in, 3 bisection, 4 the facet
+    int phase;     // 0 the hit, 1 uniform samples, 3 bisection, 4 the facet
     int k;
     int it;
     int step;
@@ -191,13 +204,10 @@ struct Probe {
 
 Probe probe_begin(float pa, float pb, float t_hit) {
     Probe p;
-    p.hit = t_hit < BIG;
     p.end = pb;
     p.lo = pa;
     p.hi = BIG;
-    p.gap = 0.0;
-    p.n_uniform = PERTURBED_SAMPLES;
-    p.phase = p.hit ? 0 : 1;
+    p.phase = t_hit < BIG ? 0 : 1;
     p.k = 1;
     p.it = 0;
     p.step = 0;
@@ -208,7 +218,6 @@ Probe probe_begin(float pa, float pb, float t_hit) {
 float probe_t(Probe p, float pa, float t_hit) {
     return p.phase == 0 ? t_hit + 4.0 * T_EPS
          : p.phase == 1 ? mix(pa, p.end, float(p.k) / float(PERTURBED_SAMPLES))
-         : p.phase == 2 ? t_hit - p.gap * exp2(-float(p.k))
          : p.phase == 3 ? 0.5 * (p.lo + p.hi) : p.hi;
 }
 
@@ -219,7 +228,7 @@ vec2 probe_range(Probe p, float pa, float pb, float t) {
 
 // After the cell's evaluation at the step's point t (intervals in gA / gS, facet info2): true when the
 // probing is done, with the entry point in t_res (BIG: none) and its facet in info.
-bool probe_step(inout Probe p, float t, float pb, float t_hit, vec4 info2, inout vec4 info, out float t_res) {
+bool probe_step(inout Probe p, float t, float t_hit, vec4 info2, inout vec4 info, out float t_res) {
     t_res = BIG;
     if (p.phase == 4) {
         info = info2;
@@ -227,13 +236,12 @@ bool probe_step(inout Probe p, float t, float pb, float t_hit, vec4 info2, inout
         return true;
     }
     bool solid = in_solid(t);
-    bool done = false;
     if (p.phase == 0) {
-        p.hit = solid;
-        p.end = p.hit ? t_hit : pb;
-        p.n_uniform = p.hit ? PERTURBED_SAMPLES - 1 : PERTURBED_SAMPLES;
-        p.phase = p.n_uniform > 0 ? 1 : 2;
-        p.gap = t_hit - p.lo;
+        if (solid) {
+            t_res = t_hit;  // the model's hit, and its facet
+            return true;
+        }
+        p.phase = 1;
     } else if (p.phase == 3) {
         if (solid) p.hi = t; else p.lo = t;
         if (++p.it == PERTURBED_BISECT) p.phase = 4;
@@ -242,25 +250,10 @@ bool probe_step(inout Probe p, float t, float pb, float t_hit, vec4 info2, inout
         p.phase = 3;
     } else {
         p.lo = t;
-        ++p.k;
-        if (p.phase == 1 && p.k > p.n_uniform) {
-            if (!p.hit) {
-                done = true;
-            } else {
-                p.phase = 2;
-                p.k = 1;
-                p.gap = t_hit - p.lo;
-            }
-        } else if (p.phase == 2 && p.k > PERTURBED_APPROACH) {
-            t_res = t_hit;
-            done = true;
-        }
+        if (++p.k > PERTURBED_SAMPLES) return true;
     }
-    if (!done && ++p.step == PERTURBED_STEPS) {
-        t_res = p.hit ? t_hit : BIG;
-        done = true;
-    }
-    return done;
+    if (++p.step == PERTURBED_STEPS) return true;
+    return false;
 }
 #endif
 
@@ -462,12 +455,15 @@ float cell_first_hit(vec4 c, Ray r, float t_in, float t_out, vec3 dir, bool prob
         } else {
 #if PROBE_PERTURBED
             float t_res;
-            piece_done = probe_step(pr, tx, pb, t_hit, info2, info, t_res);
+            piece_done = probe_step(pr, tx, t_hit, info2, info, t_res);
             if (piece_done) t_hit = t_res;
 #endif
         }
 #if PROBE_PERTURBED
-        if (piece_done && perturbed && step != STEP_PROBE) {
+        // a hit found with the frames taken within 1e-5 of it is verified already: the model with frames
+        // that close is exact to second order at the hit, and it found the hit solid (first_entry)
+        bool verified = t2 < BIG && t_hit == t2 && abs(t2 - tx) < 1e-5;
+        if (piece_done && perturbed && step != STEP_PROBE && !verified) {
             step = STEP_PROBE;
             pr = probe_begin(pa, pb, t_hit);
             piece_done = false;

@@ -15,6 +15,11 @@
 
 uniform int u_point_limit;  // CONFIG_MAX_HITS - 1
 
+// Point sampling of a scene with a sine perturbation takes the profile scale as linear along the ray
+// (sigma_along), not constant: the local model is then exact for a taper, and right to second order
+// for a sine, so its hits need far less probing (detail.glsl, Probe).
+#define SIGMA_SLOPE (HAS_PERTURBATION && HAS_CURVED_PERTURBATION && !VARIANT_AA)
+
 // Membership is tested this far (texture units) after a candidate entry point; subtractions are
 // extended by as much before their start, so rounding never opens a gap between two abutting pieces.
 const float T_EPS = 2e-6;
@@ -84,6 +89,27 @@ void clip_interval(inout vec2 iv, inout float i0, inout float i1, vec2 range, fl
 // box against the range, with margins (1e-5 texture units, in the box and in t) far above the rounding
 // of either computation. An element that fails has nothing to push.
 // (profile_reaches_widened: the box widened across by `widen` more, for rays moved across by up to it)
+// The profile scale along the ray, sigma(t) = x + y t: first order about the frame's closest point, from
+// sigma and slope (d sigma / ds there); (sigma, 0) without the slope model.
+vec2 sigma_along(Frame f, float sigma, float slope, Ray r) {
+#if SIGMA_SLOPE
+    return vec2(sigma + slope * dot(r.o - f.c, f.T), slope * dot(r.d, f.T));
+#else
+    return vec2(sigma, 0.0);
+#endif
+}
+
+// The largest profile scale over a range of the ray (the scale itself without the slope model).
+float sigma_over(Frame f, float sigma, float slope, Ray r, vec2 range) {
+#if SIGMA_SLOPE
+    vec2 sl = sigma_along(f, sigma, slope, r);
+    vec2 t = clamp(range, -1e3, 1e3);
+    return max(sigma, max(sl.x + sl.y * t.x, sl.x + sl.y * t.y));
+#else
+    return sigma;
+#endif
+}
+
 bool profile_reaches_widened(Element e, Frame f, float sigma, Ray r, vec2 range, float widen) {
     if (sigma <= 1e-9) return false;  // as element_intervals: nothing
     const float M = 1e-5;
@@ -106,8 +132,9 @@ bool profile_reaches(Element e, Frame f, float sigma, Ray r, vec2 range) {
 }
 
 // All ray / profile intervals of element e (at position pos in the cell's list) in slot `slot`, in the
-// frame f, with the profile scale sigma (perturbation_scale at f.s).
-void element_intervals(int slot, Element e, int pos, Frame f, float sigma, Ray r) {
+// frame f, with the profile scale sigma (perturbation_scale at f.s; slope: its derivative, used by the
+// slope model only).
+void element_intervals(int slot, Element e, int pos, Frame f, float sigma, float slope, Ray r) {
     nA[slot] = 0;
     nS[slot] = 0;
     if (sigma <= 1e-9) return;
@@ -122,6 +149,28 @@ void element_intervals(int slot, Element e, int pos, Frame f, float sigma, Ray r
     float inv = 1.0 / max(dot(D, D), 1e-30);
     float t_base = abs(r.hB) > 1e-20 ? -r.hA / r.hB : BIG;
     float base_info = facet_code(pos, FACET_ELEMENT_BASE);
+    // the vertices' scale, and the point the sides are taken from
+    float vs = sigma;
+    vec2 Q0 = P0;
+    float mouth = 1.0;  // the mouth crossings' scale (below)
+#if SIGMA_SLOPE
+    // With sigma(t) = sl.x + sl.y t the ray's points in the unscaled profile's plane, P(t) / sigma(t),
+    // lie on a line: through U1 = P(t1) / sigma(t1) (t1: the ray's nearest approach to the frame's
+    // point), along W = sl.x D - sl.y P0. The sides and crossings are taken there against the unscaled
+    // profile; a crossing X is at the t where P0 + t D = sigma(t) X, where sigma(t) > 0. Along the
+    // part of the line where sigma > 0 the ray comes from outside the profile (from infinity, as sigma
+    // falls to 0) where sl.y > 0, and goes out to it where sl.y < 0; it ends (t -> +-infinity) at
+    // D / sl.y, inside the profile where the scale grows along the ray faster than the ray crosses it.
+    vec2 sl = sigma_along(f, sigma, slope, r);
+    float t1 = dot(f.c - r.o, r.d) / max(dot(r.d, r.d), 1e-30);
+    float s1 = sl.x + sl.y * t1;
+    if (s1 <= 1e-9) return;
+    vs = 1.0;
+    mouth = s1;  // the wedge keeps the scale at t1: it only cuts additions, which the probing checks
+    Q0 = (P0 + t1 * D) / s1;
+    vec2 W = sl.x * D - sl.y * P0;
+    nrm = vec2(W.y, -W.x);
+#endif
 
     // the bound is a uniform (u_point_limit = CONFIG_MAX_HITS - 1, set by the renderer) rather than the
     // constant: with a small constant bound the compiler unrolls the facet loops (llvmpipe: 1.6x slower)
@@ -137,14 +186,14 @@ void element_intervals(int slot, Element e, int pos, Frame f, float sigma, Ray r
     // two points a texel (profile_point), each texel read once: point i + 1 is its texel's second when
     // i + 1 is odd
     vec4 pair = data_texel(e.profile + 2);
-    vec2 first = sigma * pair.xy;
+    vec2 first = vs * pair.xy;
     vec2 p = first;
-    float sp = dot(p - P0, nrm);
+    float sp = dot(p - Q0, nrm);
     for (int i = 0; i < n; ++i) {
         bool closing = i == n - 1;
         bool second = ((i + 1) & 1) != 0;
         if (!second && !closing) pair = data_texel(e.profile + 2 + ((i + 1) >> 1));
-        vec2 q = closing ? first : sigma * (second ? pair.zw : pair.xy);
+        vec2 q = closing ? first : vs * (second ? pair.zw : pair.xy);
 #if HAS_PROTRUSION
         if (!closing && (p.y < 0.0) != (q.y < 0.0) && no < HITS) {
             float x = p.x + (q.x - p.x) * (-p.y) / (q.y - p.y);
@@ -154,10 +203,17 @@ void element_intervals(int slot, Element e, int pos, Frame f, float sigma, Ray r
             ++no;
         }
 #endif
-        float sq = dot(q - P0, nrm);
-        if ((sp >= 0.0) != (sq >= 0.0) && nc < HITS) {
-            vec2 X = p + (q - p) * (sp / (sp - sq));
-            float t = closing && t_base < BIG ? t_base : dot(X - P0, D) * inv;
+        float sq = dot(q - Q0, nrm);
+        bool crosses = (sp >= 0.0) != (sq >= 0.0);
+        vec2 X = p + (q - p) * (sp / (sp - sq));
+#if SIGMA_SLOPE
+        vec2 DX = D - sl.y * X;
+        float t = closing && t_base < BIG ? t_base : dot(sl.x * X - P0, DX) / max(dot(DX, DX), 1e-30);
+        crosses = crosses && sl.x + sl.y * t > 0.0;
+#else
+        float t = closing && t_base < BIG ? t_base : dot(X - P0, D) * inv;
+#endif
+        if (crosses && nc < HITS) {
             float n2 = facet_code(pos, i);  // (facet_info: the edge's normal)
             // insertion sort by t
             int j = nc;
@@ -169,6 +225,20 @@ void element_intervals(int slot, Element e, int pos, Frame f, float sigma, Ray r
         p = q;
         sp = sq;
     }
+#if SIGMA_SLOPE
+    // an odd count: the line's end inside the profile (see above), the interval open towards it
+    if ((nc & 1) != 0 && nc < HITS) {
+        if (sl.y > 0.0) {
+            ct[nc] = BIG;
+            cn[nc] = base_info;
+        } else {
+            for (int j = nc; j > 0; --j) { ct[j] = ct[j - 1]; cn[j] = cn[j - 1]; }
+            ct[0] = -BIG;
+            cn[0] = base_info;
+        }
+        ++nc;
+    }
+#endif
     vec2 above = height_range(r, true);
     vec2 below = height_range(r, false);
     for (int k = 0; k + 1 < nc; k += 2) {
@@ -195,10 +265,10 @@ void element_intervals(int slot, Element e, int pos, Frame f, float sigma, Ray r
         float i0 = facet_code(pos, FACET_WEDGE_LO);
         float i1 = facet_code(pos, FACET_WEDGE_HI);
         if (abs(dd) < 1e-12) {
-            iv = (d0 >= ox[k] && d0 <= ox[k + 1]) ? vec2(-BIG, BIG) : vec2(BIG, -BIG);
+            iv = (d0 >= mouth * ox[k] && d0 <= mouth * ox[k + 1]) ? vec2(-BIG, BIG) : vec2(BIG, -BIG);
         } else {
-            float ta = (ox[k] - d0) / dd;
-            float tb = (ox[k + 1] - d0) / dd;
+            float ta = (mouth * ox[k] - d0) / dd;
+            float tb = (mouth * ox[k + 1] - d0) / dd;
             iv = vec2(min(ta, tb), max(ta, tb));
         }
         clip_interval(iv, i0, i1, above, base_info, base_info);  // h >= 0

@@ -96,22 +96,24 @@ Material load_material(int k) {
     return Material(a.rgb, b.rgb, max(a.a, 1.0));
 }
 
-// Profile scale sigma(s) of a perturbation record (docs/format.md), >= 0.
-float perturbation_scale(int k, float s) {
+// Profile scale sigma(s) of a perturbation record (docs/format.md), >= 0, and its derivative along the
+// path, d sigma / ds (0 where sigma is clamped: at the ends of a taper or a sampled one, and at 0).
+vec2 perturbation_scale_slope(int k, float s) {
 #if HAS_PERTURBATION
-    if (k < 0) return 1.0;
+    if (k < 0) return vec2(1.0, 0.0);
     vec4 h = data_texel(k);
     int kind = int(h.x);
+    vec2 v = vec2(1.0, 0.0);
     if (kind == 1) {  // taper (1, L, start, end)
         float f = h.y > 0.0 ? clamp(s / h.y, 0.0, 1.0) : 0.0;
-        return max(mix(h.z, h.w, f), 0.0);
-    }
-    if (kind == 2) {  // sine (2, amplitude, period, phase)
-        return max(1.0 + h.y * sin(6.283185307179586 * s / max(h.z, 1e-12) + h.w), 0.0);
-    }
-    if (kind == 3) {  // sampled (3, L, n, 0), then ceil(n/4) texels of values
+        bool inner = h.y > 0.0 && s > 0.0 && s < h.y;
+        v = vec2(mix(h.z, h.w, f), inner ? (h.w - h.z) / h.y : 0.0);
+    } else if (kind == 2) {  // sine (2, amplitude, period, phase)
+        float a = 6.283185307179586 * s / max(h.z, 1e-12) + h.w;
+        v = vec2(1.0 + h.y * sin(a), h.y * 6.283185307179586 / max(h.z, 1e-12) * cos(a));
+    } else if (kind == 3) {  // sampled (3, L, n, 0), then ceil(n/4) texels of values
         int n = int(h.z);
-        if (n < 2) return 1.0;
+        if (n < 2) return vec2(1.0, 0.0);
         float x = h.y > 0.0 ? clamp(s / h.y, 0.0, 1.0) * float(n - 1) : 0.0;
         int i = min(int(floor(x)), n - 2);
         float f = x - float(i);
@@ -119,12 +121,18 @@ float perturbation_scale(int k, float s) {
         vec4 tb = data_texel(k + 1 + (i + 1) / 4);
         float va = ta[i % 4];
         float vb = tb[(i + 1) % 4];
-        return max(mix(va, vb, f), 0.0);
+        bool inner = h.y > 0.0 && s > 0.0 && s < h.y;
+        v = vec2(mix(va, vb, f), inner ? (vb - va) * float(n - 1) / h.y : 0.0);
     }
-    return 1.0;
+    return v.x > 0.0 ? v : vec2(0.0);
 #else
-    return 1.0;
+    return vec2(1.0, 0.0);
 #endif
+}
+
+// Profile scale sigma(s) of a perturbation record (docs/format.md), >= 0.
+float perturbation_scale(int k, float s) {
+    return perturbation_scale_slope(k, s).x;
 }
 
 // Profile point i of the record at texel k (points two per texel after the header and extent texels).
