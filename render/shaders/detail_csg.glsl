@@ -15,10 +15,10 @@
 
 uniform int u_point_limit;  // CONFIG_MAX_HITS - 1
 
-// Point sampling of a scene with a sine perturbation takes the profile scale as linear along the ray
-// (sigma_along), not constant: the local model is then exact for a taper, and right to second order
-// for a sine, so its hits need far less probing (detail.glsl, Probe).
-#define SIGMA_SLOPE (HAS_PERTURBATION && HAS_CURVED_PERTURBATION && !VARIANT_AA)
+// A scene with a sine perturbation takes the profile scale as linear along the ray (sigma_along), not
+// constant: the local model is then exact for a taper, and right to second order for a sine, so point
+// sampling's hits need far less probing (detail.glsl, Probe) and --aa's refinement settles sooner.
+#define SIGMA_SLOPE (HAS_PERTURBATION && HAS_CURVED_PERTURBATION)
 
 // Membership is tested this far (texture units) after a candidate entry point; subtractions are
 // extended by as much before their start, so rounding never opens a gap between two abutting pieces.
@@ -161,15 +161,19 @@ void element_intervals(int slot, Element e, int pos, Frame f, float sigma, float
     // part of the line where sigma > 0 the ray comes from outside the profile (from infinity, as sigma
     // falls to 0) where sl.y > 0, and goes out to it where sl.y < 0; it ends (t -> +-infinity) at
     // D / sl.y, inside the profile where the scale grows along the ray faster than the ray crosses it.
+    // (an element without a slope keeps the constant scale's numbers exactly, as in every other variant)
+    bool sloped = slope != 0.0;
     vec2 sl = sigma_along(f, sigma, slope, r);
-    float t1 = dot(f.c - r.o, r.d) / max(dot(r.d, r.d), 1e-30);
-    float s1 = sl.x + sl.y * t1;
-    if (s1 <= 1e-9) return;
-    vs = 1.0;
-    mouth = s1;  // the wedge keeps the scale at t1: it only cuts additions, which the probing checks
-    Q0 = (P0 + t1 * D) / s1;
-    vec2 W = sl.x * D - sl.y * P0;
-    nrm = vec2(W.y, -W.x);
+    if (sloped) {
+        float t1 = dot(f.c - r.o, r.d) / max(dot(r.d, r.d), 1e-30);
+        float s1 = sl.x + sl.y * t1;
+        if (s1 <= 1e-9) return;
+        vs = 1.0;
+        mouth = s1;  // the wedge keeps the scale at t1: it only cuts additions, which the probing checks
+        Q0 = (P0 + t1 * D) / s1;
+        vec2 W = sl.x * D - sl.y * P0;
+        nrm = vec2(W.y, -W.x);
+    }
 #endif
 
     // the bound is a uniform (u_point_limit = CONFIG_MAX_HITS - 1, set by the renderer) rather than the
@@ -206,12 +210,13 @@ void element_intervals(int slot, Element e, int pos, Frame f, float sigma, float
         float sq = dot(q - Q0, nrm);
         bool crosses = (sp >= 0.0) != (sq >= 0.0);
         vec2 X = p + (q - p) * (sp / (sp - sq));
-#if SIGMA_SLOPE
-        vec2 DX = D - sl.y * X;
-        float t = closing && t_base < BIG ? t_base : dot(sl.x * X - P0, DX) / max(dot(DX, DX), 1e-30);
-        crosses = crosses && sl.x + sl.y * t > 0.0;
-#else
         float t = closing && t_base < BIG ? t_base : dot(X - P0, D) * inv;
+#if SIGMA_SLOPE
+        if (sloped) {
+            vec2 DX = D - sl.y * X;
+            t = closing && t_base < BIG ? t_base : dot(sl.x * X - P0, DX) / max(dot(DX, DX), 1e-30);
+            crosses = crosses && sl.x + sl.y * t > 0.0;
+        }
 #endif
         if (crosses && nc < HITS) {
             float n2 = facet_code(pos, i);  // (facet_info: the edge's normal)
@@ -227,7 +232,7 @@ void element_intervals(int slot, Element e, int pos, Frame f, float sigma, float
     }
 #if SIGMA_SLOPE
     // an odd count: the line's end inside the profile (see above), the interval open towards it
-    if ((nc & 1) != 0 && nc < HITS) {
+    if (sloped && (nc & 1) != 0 && nc < HITS) {
         if (sl.y > 0.0) {
             ct[nc] = BIG;
             cn[nc] = base_info;

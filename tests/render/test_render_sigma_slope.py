@@ -160,7 +160,7 @@ def test_sine_curve_hits_are_right_to_second_order(ctx, view):
     res, detail = _encode(paths)
     cam = _camera(plane, focus, VIEWS[view], fov=FOV[view])
     frame, defines = _render(ctx, plane, detail, cam, shadows=False)
-    assert defines["HAS_CURVED_PERTURBATION"] == 1 and defines["VARIANT_AA"] == 0  # the slope model's variant
+    assert defines["HAS_CURVED_PERTURBATION"] == 1  # the slope model's variants
     ref = reference(Solid(res.elements), cam)
     _, feature, _, dh = _compare(ctx, plane, frame, ref, cam, f"sine_curve/{view}")
     assert dh[feature].max() < 1e-5, f"{view}: worst {dh[feature].max():.2e}"
