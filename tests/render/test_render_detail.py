@@ -209,7 +209,8 @@ def _shadow_masks(ctx, plane, res, detail, cam, light):
 
 
 @pytest.mark.parametrize("name,light", [("isolated", (0.0, 35.0)), ("x_crossing", (120.0, 25.0)),
-                                        ("letters", (250.0, 30.0)), ("t_junction", (30.0, 20.0))])
+                                        ("letters", (250.0, 30.0)), ("t_junction", (30.0, 20.0)),
+                                        ("sine_curve", (120.0, 25.0))])
 def test_shadows_match_the_reference(ctx, plane, name, light):
     paths, focus = CATALOGUE[name]
     res, detail = _encode(paths)
