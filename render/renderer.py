@@ -248,6 +248,7 @@ class RenderOptions:
     msaa: int | None = None  # multisampled coverage, samples per pixel (0: off; None: 4 with aa, else off)
     aovs: bool = True  # draw the hit, normal and texture-normal buffers (False: the colour alone, faster)
     profile_stage: int = 0  # bench --profile: stop after a stage (config.glsl CONFIG_PROFILE_STAGE)
+    data_buffers: bool = True  # the grid and data as storage buffers (CONFIG_DATA_BUFFER; False: textures)
     background: tuple[float, float, float] = (0.02, 0.02, 0.025)
     light_color: tuple[float, float, float] = (1.0, 1.0, 1.0)
     ambient: tuple[float, float, float] = (0.08, 0.08, 0.08)
@@ -327,6 +328,11 @@ class Renderer(ProgramOwner):
                                        aa=self.options.aa, generic=self.options.generic,
                                        aa_samples=self.options.aa_samples, aovs=self.options.aovs,
                                        profile_stage=self.options.profile_stage)
+        if detail is not None and self.options.data_buffers:
+            # the grid and the data read from storage buffers: on llvmpipe 0.49-0.91x the frame of texel
+            # fetches, the same pixels (shaders/detail_data.glsl); the browser viewer, on WebGL2, keeps the
+            # textures (variant_defines, which it shares, leaves this out)
+            self.defines["CONFIG_DATA_BUFFER"] = 1
         # --aa with the far-view pyramid has a second variant, without the pyramid's code, for views none of
         # whose footprints reaches the blend (footprint_cells_bound): the same pixels, sooner (on llvmpipe
         # code costs its time where no pixel runs it). Each variant is compiled when a view first needs it.
@@ -336,9 +342,10 @@ class Renderer(ProgramOwner):
         self._programs: dict[bool, tuple[moderngl.Program, moderngl.VertexArray]] = {}
         self._vbo, self._ibo = mesh_buffers(self.ctx, mesh)
         self._make_framebuffers(size)
-        self._textures: list[moderngl.Texture] = []
+        self._textures: list[moderngl.Texture | moderngl.Buffer] = []
         if detail is not None:
-            self._textures = detail.upload(self.ctx, far=bool(self.defines.get("VARIANT_FAR")))
+            self._textures = detail.upload(self.ctx, far=bool(self.defines.get("VARIANT_FAR")),
+                                           buffers=bool(self.defines.get("CONFIG_DATA_BUFFER")))
         base = detail.base_material if detail is not None and detail.base_material else None
         self.base_material = base or mesh.material or Material()
 
@@ -455,8 +462,7 @@ class Renderer(ProgramOwner):
         self.shaded_fbo.use()
         self.ctx.enable(moderngl.DEPTH_TEST)
         self.shaded_fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
-        for k, tex in enumerate(self._textures):
-            tex.use(location=k)
+        Detail.bind(self._textures)
         draw_front_then_back(self.ctx, self.vao)
         if self.msaa:
             for target in (self.coverage_fbo, self.centre_fbo):

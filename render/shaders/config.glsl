@@ -51,6 +51,10 @@
 #define CONFIG_PROFILE_STAGE 0 // bench --profile: stop after stage 1 walk, 2 cell decoding, 3 element
                                // frames, 4 the hit (intervals, CSG), 5 shadows; colour unshaded (0: all)
 #endif
+#ifndef CONFIG_DATA_BUFFER
+#define CONFIG_DATA_BUFFER 0  // the grid and the data read from shader storage buffers (desktop GL; the
+                              // renderer's choice, 0: textures, as WebGL2 has no storage buffers)
+#endif
 #ifndef CONFIG_MAX_HITS
 #define CONFIG_MAX_HITS 16    // most ray/profile intersections of one element (profile points + 1)
 #endif

@@ -1,8 +1,18 @@
 // Reading the encoded textures (docs/format.md): grid cells, element records, profiles, materials,
-// perturbations. Integers are exact float32 values; every read is a texelFetch (no filtering).
+// perturbations. Integers are exact float32 values; every read is a texelFetch (no filtering), or with
+// CONFIG_DATA_BUFFER an index into a storage buffer holding the same texels in order (the renderer's
+// choice on desktop GL): llvmpipe gathers a texel fetch lane by lane and works out its mip level and
+// address per lane, 12-18% of a frame, while a buffer read is one indexed load; the frame took 0.49-0.91x
+// the textures' time, the same pixels.
 
+#if CONFIG_DATA_BUFFER
+// texel k of the data; grid cell (i, j) at j N + i (binding = the texture unit they replace)
+layout(std430, binding = 0) readonly buffer DetailGrid { vec4 b_grid[]; };
+layout(std430, binding = 1) readonly buffer DetailData { vec4 b_data[]; };
+#else
 uniform sampler2D u_grid;      // N x M RGBA32F: (offset, count, max_height, flags); row j is v cell j
 uniform sampler2D u_data;      // W x H RGBA32F, texel k at (k % W, k / W)
+#endif
 uniform ivec2 u_grid_size;     // (N, M)
 uniform int u_data_width;      // W
 uniform ivec3 u_sections;      // (profiles_start, materials_start, perturbations_start)
@@ -13,6 +23,17 @@ uniform float u_h_min;         // deepest point (<= 0)
 // from encode/tolerances.py (SHADER_CONSTANTS), never typed here.
 #include "generated_constants.glsl"
 
+#if CONFIG_DATA_BUFFER
+// (indices clamped into the buffer: a lane that masks a read still makes it on a SIMD machine)
+vec4 data_texel(int k) {
+    return b_data[clamp(k, 0, b_data.length() - 1)];
+}
+
+vec4 grid_cell(ivec2 c) {
+    ivec2 q = clamp(c, ivec2(0), u_grid_size - 1);
+    return b_grid[q.y * u_grid_size.x + q.x];
+}
+#else
 // Texel k's row and column without an integer division: the CPU's SIMD units have none, so llvmpipe
 // divides lane by lane (by a uniform, not a constant); the float quotient is off by at most one for any k
 // (its error is far below 1 for a texture's texel counts) and the remainder corrects it. Exact, and
@@ -33,6 +54,7 @@ vec4 data_texel(int k) {
 vec4 grid_cell(ivec2 c) {
     return texelFetch(u_grid, c, 0);
 }
+#endif
 
 struct Element {
     bool quad;

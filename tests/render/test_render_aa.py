@@ -170,13 +170,15 @@ def test_aa_is_compiled_in_only_with_aa_and_adds_at_most_a_third_in_texture_memo
     assert "CONFIG_AA_SAMPLES" not in plain.defines and "VARIANT_FAR" not in plain.defines
     assert "u_far0" not in plain.program and aa.defines["VARIANT_FAR"] == 1
 
-    def described(textures):
-        return [(t.size, t.components, t.dtype) for t in textures]
+    def described(objects):  # textures, or the storage buffers holding the same texels (CONFIG_DATA_BUFFER)
+        return [t.size if isinstance(t, moderngl.Buffer) else (t.size, t.components, t.dtype) for t in objects]
 
     assert described(plain._textures) == described(aa._textures[:2])
     assert [t.dtype for t in aa._textures[2:]] == ["f1", "f1"]  # the pyramid's 8-bit channels
 
     def nbytes(t):  # every mipmap level of an RGBA texture
+        if isinstance(t, moderngl.Buffer):
+            return t.size
         w, h = t.size
         total, per = 0, t.components * int(t.dtype[1:])
         while True:
