@@ -90,13 +90,17 @@ def interior_mask(coverage: np.ndarray, erosion: int = INTERIOR_EROSION) -> np.n
 
 def gl_texture_bytes(textures) -> int:
     """Bytes of moderngl textures: width × height × depth × components × bytes per component, over the whole
-    mip chain where the texture is sampled with mip-maps (a mip-mapping minification filter)."""
+    mip chain where the texture is sampled with mip-maps (a mip-mapping minification filter); a storage
+    buffer holding the grid's or the data's texels (``CONFIG_DATA_BUFFER``) counts its size."""
     import moderngl
 
     mipmapped = {moderngl.NEAREST_MIPMAP_NEAREST, moderngl.LINEAR_MIPMAP_NEAREST, moderngl.NEAREST_MIPMAP_LINEAR,
                  moderngl.LINEAR_MIPMAP_LINEAR}
     total = 0
     for t in textures:
+        if isinstance(t, moderngl.Buffer):
+            total += t.size
+            continue
         depth = getattr(t, "depth", 1) or 1
         w, h, level_bytes = t.width, t.height, t.components * int(t.dtype[1:])
         while True:

@@ -85,3 +85,34 @@ def test_bench_aa_draws_what_render_aa_draws(tmp_path, monkeypatch):
         frames.append(r.render(cam, (60.0, 50.0)))
         r.release()
     np.testing.assert_array_equal(frames[0].color, frames[1].color)
+
+
+def test_sweep_counts_the_bytes_of_buffers_and_textures():
+    """bench/aa_sweep.py's memory column: the renderer's grid and data are storage buffers on desktop GL
+    (CONFIG_DATA_BUFFER) and the far-view pyramid mipmapped textures; both count, the chain in full."""
+    import importlib.util
+    import sys
+
+    import moderngl
+
+    from path_detail.encode.encoder import encode_scene
+    from path_detail.render.bench.suite import load_bench_scene
+    from path_detail.render.context import get_context
+    from path_detail.render.detail import as_detail
+    from path_detail.render.renderer import Renderer, RenderOptions
+
+    spec = importlib.util.spec_from_file_location("aa_sweep", SAMPLES.parent / "bench" / "aa_sweep.py")
+    sweep = importlib.util.module_from_spec(spec)
+    sys.modules.setdefault("aa_sweep", sweep)  # (its dataclasses look their module up)
+    spec.loader.exec_module(sweep)
+    scene = load_bench_scene(SAMPLES / "bricks.paths.json")
+    detail = as_detail(encode_scene(scene.scene, far=True).encoded, scene.name)
+    ctx = get_context()
+    r = Renderer(scene.mesh, (8, 8), detail, RenderOptions(aa=True), ctx=ctx)
+    try:
+        kinds = [type(t) for t in r._textures]
+        assert kinds[:2] == [moderngl.Buffer, moderngl.Buffer] and kinds[2:] == [moderngl.Texture] * 2
+        assert sweep.gl_texture_bytes(r._textures[:2]) == detail.grid.nbytes + detail.data.nbytes
+        assert sweep.gl_texture_bytes(r._textures[2:]) == detail.far_nbytes
+    finally:
+        r.release()
