@@ -107,25 +107,27 @@ class Detail:
         return Material(tuple(map(float, a[:3])), tuple(map(float, b[:3])), max(float(a[3]), 1.0))
 
     def upload(self, ctx: moderngl.Context, far: bool = False,
-               buffers: bool = False) -> list[moderngl.Texture | moderngl.Buffer]:
-        """Create the two float textures (nearest, texelFetch) for units 0 and 1, or with ``buffers`` (a
-        program with ``CONFIG_DATA_BUFFER``) two storage buffers holding the same texels in order for
-        bindings 0 and 1; with ``far`` (a program that reads the far pyramid, ``VARIANT_FAR``) and a
-        pyramid, also its two mipmapped RGBA8 textures (every level of ``encode.prefilter.gpu_levels``;
-        trilinear; the shader decodes them) for units 2 and 3. A program reads them once
+               buffers: int = 0) -> list[moderngl.Texture | moderngl.Buffer]:
+        """Create the grid and the data as float textures (nearest, texelFetch) for units 0 and 1, or as
+        storage buffers holding the same texels in order for bindings 0 and 1 (a program's
+        ``CONFIG_DATA_BUFFER``: ``buffers`` 1 the grid, 2 the grid and the data); with ``far`` (a program
+        that reads the far pyramid, ``VARIANT_FAR``) and a pyramid, also its two mipmapped RGBA8 textures
+        (every level of ``encode.prefilter.gpu_levels``; trilinear; the shader decodes them) for units 2 and
+        3. A program reads them once
         :meth:`bind_samplers` has set its units, each draw once :meth:`bind` has bound them."""
         m, n = self.grid.shape[:2]
         h, w = self.data.shape[:2]
         grid_bytes = np.ascontiguousarray(self.grid, dtype=np.float32).tobytes()  # cell (i, j) at j N + i
         data_bytes = np.ascontiguousarray(self.data, dtype=np.float32).tobytes()  # texel k at k
-        out: list[moderngl.Texture | moderngl.Buffer]
-        if buffers:
-            out = [ctx.buffer(grid_bytes), ctx.buffer(data_bytes)]
-        else:
-            out = [ctx.texture((n, m), 4, grid_bytes, dtype="f4"), ctx.texture((w, h), 4, data_bytes, dtype="f4")]
-            for tex in out:
-                tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
-                tex.repeat_x = tex.repeat_y = False
+        out: list[moderngl.Texture | moderngl.Buffer] = []
+        for level, size, data in ((1, (n, m), grid_bytes), (2, (w, h), data_bytes)):
+            if buffers >= level:
+                out.append(ctx.buffer(data))
+                continue
+            tex = ctx.texture(size, 4, data, dtype="f4")
+            tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
+            tex.repeat_x = tex.repeat_y = False
+            out.append(tex)
         if self.far is None or not far:
             return out
         return [*out, *self._upload_far(ctx)]

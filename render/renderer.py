@@ -248,7 +248,7 @@ class RenderOptions:
     msaa: int | None = None  # multisampled coverage, samples per pixel (0: off; None: 4 with aa, else off)
     aovs: bool = True  # draw the hit, normal and texture-normal buffers (False: the colour alone, faster)
     profile_stage: int = 0  # bench --profile: stop after a stage (config.glsl CONFIG_PROFILE_STAGE)
-    data_buffers: bool = True  # the grid and data as storage buffers (CONFIG_DATA_BUFFER; False: textures)
+    data_buffers: bool = True  # the grid (and for point sampling the data) as storage buffers (CONFIG_DATA_BUFFER)
     background: tuple[float, float, float] = (0.02, 0.02, 0.025)
     light_color: tuple[float, float, float] = (1.0, 1.0, 1.0)
     ambient: tuple[float, float, float] = (0.08, 0.08, 0.08)
@@ -329,10 +329,11 @@ class Renderer(ProgramOwner):
                                        aa_samples=self.options.aa_samples, aovs=self.options.aovs,
                                        profile_stage=self.options.profile_stage)
         if detail is not None and self.options.data_buffers:
-            # the grid and the data read from storage buffers: on llvmpipe 0.49-0.91x the frame of texel
-            # fetches, the same pixels (shaders/detail_data.glsl); the browser viewer, on WebGL2, keeps the
-            # textures (variant_defines, which it shares, leaves this out)
-            self.defines["CONFIG_DATA_BUFFER"] = 1
+            # the grid and the data read from storage buffers, --aa the grid alone (its many inlined data
+            # reads cost it more from a buffer close up): on llvmpipe 0.50-0.92x the point-sampled frame
+            # of texel fetches, 0.46-1.00x --aa's, the same pixels (shaders/detail_data.glsl); the browser
+            # viewer, on WebGL2, keeps the textures (variant_defines, which it shares, leaves this out)
+            self.defines["CONFIG_DATA_BUFFER"] = 1 if self.options.aa else 2
         # --aa with the far-view pyramid has a second variant, without the pyramid's code, for views none of
         # whose footprints reaches the blend (footprint_cells_bound): the same pixels, sooner (on llvmpipe
         # code costs its time where no pixel runs it). Each variant is compiled when a view first needs it.
@@ -345,7 +346,7 @@ class Renderer(ProgramOwner):
         self._textures: list[moderngl.Texture | moderngl.Buffer] = []
         if detail is not None:
             self._textures = detail.upload(self.ctx, far=bool(self.defines.get("VARIANT_FAR")),
-                                           buffers=bool(self.defines.get("CONFIG_DATA_BUFFER")))
+                                           buffers=int(self.defines.get("CONFIG_DATA_BUFFER", 0)))
         base = detail.base_material if detail is not None and detail.base_material else None
         self.base_material = base or mesh.material or Material()
 

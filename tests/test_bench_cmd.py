@@ -88,8 +88,9 @@ def test_bench_aa_draws_what_render_aa_draws(tmp_path, monkeypatch):
 
 
 def test_sweep_counts_the_bytes_of_buffers_and_textures():
-    """bench/aa_sweep.py's memory column: the renderer's grid and data are storage buffers on desktop GL
-    (CONFIG_DATA_BUFFER) and the far-view pyramid mipmapped textures; both count, the chain in full."""
+    """bench/aa_sweep.py's memory column: on desktop GL the renderer's grid is a storage buffer
+    (CONFIG_DATA_BUFFER; --aa keeps the data a texture), the far-view pyramid mipmapped textures; all count,
+    the chain in full."""
     import importlib.util
     import sys
 
@@ -111,7 +112,7 @@ def test_sweep_counts_the_bytes_of_buffers_and_textures():
     r = Renderer(scene.mesh, (8, 8), detail, RenderOptions(aa=True), ctx=ctx)
     try:
         kinds = [type(t) for t in r._textures]
-        assert kinds[:2] == [moderngl.Buffer, moderngl.Buffer] and kinds[2:] == [moderngl.Texture] * 2
+        assert kinds == [moderngl.Buffer] + [moderngl.Texture] * 3
         assert sweep.gl_texture_bytes(r._textures[:2]) == detail.grid.nbytes + detail.data.nbytes
         assert sweep.gl_texture_bytes(r._textures[2:]) == detail.far_nbytes
     finally:

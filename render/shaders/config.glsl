@@ -52,8 +52,8 @@
                                // frames, 4 the hit (intervals, CSG), 5 shadows; colour unshaded (0: all)
 #endif
 #ifndef CONFIG_DATA_BUFFER
-#define CONFIG_DATA_BUFFER 0  // the grid and the data read from shader storage buffers (desktop GL; the
-                              // renderer's choice, 0: textures, as WebGL2 has no storage buffers)
+#define CONFIG_DATA_BUFFER 0  // from shader storage buffers (desktop GL; the renderer's choice): 1 the
+                              // grid, 2 the grid and the data; 0 textures, as WebGL2 has no such buffers
 #endif
 #ifndef CONFIG_MAX_HITS
 #define CONFIG_MAX_HITS 16    // most ray/profile intersections of one element (profile points + 1)

@@ -1,16 +1,21 @@
 // Reading the encoded textures (docs/format.md): grid cells, element records, profiles, materials,
 // perturbations. Integers are exact float32 values; every read is a texelFetch (no filtering), or with
 // CONFIG_DATA_BUFFER an index into a storage buffer holding the same texels in order (the renderer's
-// choice on desktop GL): llvmpipe gathers a texel fetch lane by lane and works out its mip level and
-// address per lane, 12-18% of a frame, while a buffer read is one indexed load; the frame took 0.49-0.91x
-// the textures' time, the same pixels.
+// choice on desktop GL: the grid from 1, the data too from 2). llvmpipe gathers a texel fetch lane by lane
+// and works out its mip level and address per lane, while a buffer read is one indexed load: point
+// sampling with both took 0.50-0.92x the textures' time, --aa with the grid alone 0.46-1.00x (with the
+// data too, 0.46-1.09x: its many inlined reads cost it close up), the same pixels.
 
-#if CONFIG_DATA_BUFFER
-// texel k of the data; grid cell (i, j) at j N + i (binding = the texture unit they replace)
+#if CONFIG_DATA_BUFFER >= 1
+// grid cell (i, j) at j N + i (binding = the texture unit it replaces)
 layout(std430, binding = 0) readonly buffer DetailGrid { vec4 b_grid[]; };
-layout(std430, binding = 1) readonly buffer DetailData { vec4 b_data[]; };
 #else
 uniform sampler2D u_grid;      // N x M RGBA32F: (offset, count, max_height, flags); row j is v cell j
+#endif
+#if CONFIG_DATA_BUFFER >= 2
+// texel k of the data at k
+layout(std430, binding = 1) readonly buffer DetailData { vec4 b_data[]; };
+#else
 uniform sampler2D u_data;      // W x H RGBA32F, texel k at (k % W, k / W)
 #endif
 uniform ivec2 u_grid_size;     // (N, M)
@@ -23,15 +28,21 @@ uniform float u_h_min;         // deepest point (<= 0)
 // from encode/tolerances.py (SHADER_CONSTANTS), never typed here.
 #include "generated_constants.glsl"
 
-#if CONFIG_DATA_BUFFER
-// (indices clamped into the buffer: a lane that masks a read still makes it on a SIMD machine)
-vec4 data_texel(int k) {
-    return b_data[clamp(k, 0, b_data.length() - 1)];
-}
-
+// (indices clamped into the buffers: a lane that masks a read still makes it on a SIMD machine)
+#if CONFIG_DATA_BUFFER >= 1
 vec4 grid_cell(ivec2 c) {
     ivec2 q = clamp(c, ivec2(0), u_grid_size - 1);
     return b_grid[q.y * u_grid_size.x + q.x];
+}
+#else
+vec4 grid_cell(ivec2 c) {
+    return texelFetch(u_grid, c, 0);
+}
+#endif
+
+#if CONFIG_DATA_BUFFER >= 2
+vec4 data_texel(int k) {
+    return b_data[clamp(k, 0, b_data.length() - 1)];
 }
 #else
 // Texel k's row and column without an integer division: the CPU's SIMD units have none, so llvmpipe
@@ -49,10 +60,6 @@ vec4 data_texel(int k) {
         ++row;
     }
     return texelFetch(u_data, ivec2(col, row), 0);
-}
-
-vec4 grid_cell(ivec2 c) {
-    return texelFetch(u_grid, c, 0);
 }
 #endif
 

@@ -170,10 +170,6 @@ def test_aa_is_compiled_in_only_with_aa_and_adds_at_most_a_third_in_texture_memo
     assert "CONFIG_AA_SAMPLES" not in plain.defines and "VARIANT_FAR" not in plain.defines
     assert "u_far0" not in plain.program and aa.defines["VARIANT_FAR"] == 1
 
-    def described(objects):  # textures, or the storage buffers holding the same texels (CONFIG_DATA_BUFFER)
-        return [t.size if isinstance(t, moderngl.Buffer) else (t.size, t.components, t.dtype) for t in objects]
-
-    assert described(plain._textures) == described(aa._textures[:2])
     assert [t.dtype for t in aa._textures[2:]] == ["f1", "f1"]  # the pyramid's 8-bit channels
 
     def nbytes(t):  # every mipmap level of an RGBA texture
@@ -187,6 +183,8 @@ def test_aa_is_compiled_in_only_with_aa_and_adds_at_most_a_third_in_texture_memo
                 return total
             w, h = max(1, w // 2), max(1, h // 2)
 
+    # the grid and the data, as textures or as storage buffers holding the same texels (CONFIG_DATA_BUFFER)
+    assert list(map(nbytes, plain._textures)) == list(map(nbytes, aa._textures[:2]))
     assert sum(map(nbytes, aa._textures[2:])) <= sum(map(nbytes, plain._textures)) / 3
     assert sum(map(nbytes, aa._textures[2:])) == detail.far_nbytes
     plain.release()

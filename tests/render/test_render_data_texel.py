@@ -2,8 +2,9 @@
 float quotient, corrected by the remainder. It must be exact for every k of any width, the widths where the
 float quotient is off by one included; a probe shader reads every texel of data textures of awkward widths
 through it, on the real GL context, against the array uploaded. With ``CONFIG_DATA_BUFFER`` (the renderer's
-default on desktop GL) the same texels come from storage buffers: read back likewise, with the grid's cells
-and the clamping of indices outside the buffers; and the renderer's frames are the textures' bit for bit."""
+default on desktop GL: the grid, and for point sampling the data too) the same texels come from storage
+buffers: read back likewise, with the grid's cells and the clamping of indices outside the buffers; and the
+renderer's frames are the textures' bit for bit."""
 
 from __future__ import annotations
 
@@ -107,7 +108,7 @@ def test_every_texel_is_read_at_its_index(ctx, probe_program, width, height):
 
 
 def test_storage_buffers_hold_the_texels_in_order(ctx, probe_dir):
-    program = build_program(ctx, "probe_data_texel.glsl", "probe_data_texel.glsl", {"CONFIG_DATA_BUFFER": 1},
+    program = build_program(ctx, "probe_data_texel.glsl", "probe_data_texel.glsl", {"CONFIG_DATA_BUFFER": 2},
                             probe_dir)
     n, (gn, gm) = 1000, (7, 5)
     data = np.arange(4 * n, dtype=np.float32).reshape(n, 4)
@@ -149,7 +150,9 @@ def test_the_renderer_draws_the_same_pixels_from_buffers_and_textures(ctx, name,
     frames = {}
     for buffers in (True, False):
         r = Renderer(scene.mesh, (48, 48), detail, RenderOptions(data_buffers=buffers, **options), ctx=ctx)
-        assert ("u_data" in r.program) != buffers and r.defines.get("CONFIG_DATA_BUFFER", 0) == int(buffers)
+        level = (1 if options.get("aa") else 2) if buffers else 0  # --aa: the grid alone
+        assert r.defines.get("CONFIG_DATA_BUFFER", 0) == level
+        assert ("u_grid" in r.program) == (level < 1) and ("u_data" in r.program) == (level < 2)
         frames[buffers] = r.render(cam, (60.0, 50.0))
         r.release()
     for arr in ("color", "hit", "normal", "tnormal"):
