@@ -82,13 +82,6 @@ void clip_interval(inout vec2 iv, inout float i0, inout float i1, vec2 range, fl
     if (range.y < iv.y) { iv.y = range.y; i1 = c1; }
 }
 
-// Whether element e, in the frame f with profile scale sigma, can give the ray an interval that reaches
-// into `range`: element_intervals' intervals all lie where the ray's line, in the profile plane, is in the
-// profile's box (the wedge: anywhere above its mouth, inside the box's offsets), and push_global keeps
-// only those reaching into the range (subtractions from 8 T_EPS before it). So: the line's part in the
-// box against the range, with margins (1e-5 texture units, in the box and in t) far above the rounding
-// of either computation. An element that fails has nothing to push.
-// (profile_reaches_widened: the box widened across by `widen` more, for rays moved across by up to it)
 // The profile scale along the ray, sigma(t) = x + y t: first order about the frame's closest point, from
 // sigma and slope (d sigma / ds there); (sigma, 0) without the slope model.
 vec2 sigma_along(Frame f, float sigma, float slope, Ray r) {
@@ -110,6 +103,13 @@ float sigma_over(Frame f, float sigma, float slope, Ray r, vec2 range) {
 #endif
 }
 
+// Whether element e, in the frame f with profile scale sigma, can give the ray an interval that reaches
+// into `range`: element_intervals' intervals all lie where the ray's line, in the profile plane, is in the
+// profile's box (the wedge: anywhere above its mouth, inside the box's offsets), and push_global keeps
+// only those reaching into the range (subtractions from 8 T_EPS before it). So: the line's part in the
+// box against the range, with margins (1e-5 texture units, in the box and in t) far above the rounding
+// of either computation. An element that fails has nothing to push.
+// (profile_reaches_widened: the box widened across by `widen` more, for rays moved across by up to it)
 bool profile_reaches_widened(Element e, Frame f, float sigma, Ray r, vec2 range, float widen) {
     if (sigma <= 1e-9) return false;  // as element_intervals: nothing
     const float M = 1e-5;
