@@ -113,8 +113,8 @@ class Detail:
         ``CONFIG_DATA_BUFFER``: ``buffers`` 1 the grid, 2 the grid and the data); with ``far`` (a program
         that reads the far pyramid, ``VARIANT_FAR``) and a pyramid, also its two mipmapped RGBA8 textures
         (every level of ``encode.prefilter.gpu_levels``; trilinear; the shader decodes them) for units 2 and
-        3. A program reads them once
-        :meth:`bind_samplers` has set its units, each draw once :meth:`bind` has bound them."""
+        3. A program reads them once :meth:`bind_samplers` has set its units, each draw once :meth:`bind` has
+        bound them."""
         m, n = self.grid.shape[:2]
         h, w = self.data.shape[:2]
         grid_bytes = np.ascontiguousarray(self.grid, dtype=np.float32).tobytes()  # cell (i, j) at j N + i
