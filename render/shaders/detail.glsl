@@ -105,15 +105,13 @@ float eval_cell(vec4 cell, Ray r, float ta, float tb, vec2 xref, out vec4 info, 
         if (!e.cap) refine = refine || e.quad || e.perturbation >= 0;
 #endif
         fr[i] = element_frame(e, xref);
-#if SIGMA_SLOPE
         vec2 ss = perturbation_scale_slope(e.perturbation, fr[i].s);
         sg[i] = ss.x;
+#if SIGMA_SLOPE
         sl[i] = ss.y;
-        reach[i] = sg[i] > 1e-9 && profile_reaches(e, fr[i], sigma_over(fr[i], sg[i], sl[i], r, range), r, range);
-#else
-        sg[i] = perturbation_scale(e.perturbation, fr[i].s);
-        reach[i] = profile_reaches(e, fr[i], sg[i], r, range);
 #endif
+        // (the box at the largest scale over the range: sigma_over; a scale of 0 has nothing to push)
+        reach[i] = sg[i] > 1e-9 && profile_reaches(e, fr[i], sigma_over(fr[i], sg[i], ss.y, r, range), r, range);
         // a cap element claims nothing alone: intersected with its ending element's intervals below
         if (reach[i] && !e.cap) keep[nk++] = i;
     }
