@@ -53,7 +53,7 @@ def read_trimesh(path: str | Path) -> trimesh.Trimesh:
 def _read_with_trimesh(path: Path) -> trimesh.Trimesh:
     try:
         scene = trimesh.load_scene(path, process=False)
-        geometry = scene.dump()
+        geometry = _placed(scene)
     except Exception as exc:  # trimesh raises many kinds for a broken file
         raise InputError.at(path, f"cannot read mesh ({_oneline(exc)})") from exc
     meshes = [g for g in geometry if isinstance(g, trimesh.Trimesh) and len(g.faces) > 0]
@@ -66,6 +66,23 @@ def _read_with_trimesh(path: Path) -> trimesh.Trimesh:
                              "to render on", location=path)
         raise InputError.at(path, "no triangles in the file")
     return meshes[0] if len(meshes) == 1 else trimesh.util.concatenate(meshes)
+
+
+def _placed(scene: trimesh.Scene) -> list:
+    """Every geometry of ``scene`` moved to where its nodes place it, as ``Scene.dump`` does, but keeping
+    the file's vertex normals (turned with the node's transform): ``dump`` copies each mesh without its
+    cache, so it recomputes them from the faces, split along every UV seam, which creases the shading of
+    a smooth mesh there (the sample sphere showed a step of 5% in brightness down its seam)."""
+    placed = []
+    for node in scene.graph.nodes_geometry:
+        transform, name = scene.graph[node]
+        g = scene.geometry.get(name)
+        if g is None:
+            continue
+        moved = g.copy(include_cache=True) if isinstance(g, trimesh.Trimesh) else g.copy()
+        moved.apply_transform(transform)
+        placed.append(moved)
+    return placed
 
 
 @contextlib.contextmanager

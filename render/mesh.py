@@ -120,9 +120,12 @@ def from_trimesh(mesh: trimesh.Trimesh, uv: np.ndarray | None = None) -> MeshDat
         positions, faces, uv, normals, charts = _xatlas(positions, faces, normals)
         uv_source = "xatlas"
     uv = np.asarray(uv, dtype=np.float64)
-    if normals is None or len(normals) != len(positions) or not np.isfinite(normals).all():
+    if normals is None or len(normals) != len(positions):
         normals = vertex_normals(positions, faces)
-    normals = _normalize(normals)
+    # a file's normal that is not finite or of no length: the faces' own there
+    bad = ~np.isfinite(normals).all(1) | (np.linalg.norm(np.nan_to_num(normals), axis=1) < 1e-12)
+    normals = _normalize(np.where(bad[:, None], vertex_normals(positions, faces), normals) if bad.any()
+                         else normals)
     tangents, uv_scale = tangent_frames(positions, normals, uv, faces)
     curvature = vertex_curvature(positions, normals, tangents, faces)
     return MeshData(

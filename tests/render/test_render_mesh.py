@@ -70,6 +70,49 @@ def test_curvature_sphere_and_cylinder():
     np.testing.assert_allclose(np.median(c.uv_scale[inner], axis=0), [2 * np.pi * 0.35] * 2, rtol=0.02)
 
 
+@pytest.mark.parametrize("name", ["sphere", "cylinder"])
+def test_the_files_normals_are_kept_across_uv_seams(name):
+    """The OBJ's own normals, not ones recomputed from the faces: split along the UV seam, those tilt each
+    side's copy of a seam vertex towards its own faces, which creases the shading down the seam."""
+    m = load_mesh(SAMPLES / f"{name}.obj")
+    p, n = m.positions.astype(np.float64), m.normals.astype(np.float64)
+    exact = p * [1.0, 0.0, 1.0] if name == "cylinder" else p
+    side = np.abs(p[:, 1]) < (0.9 if name == "cylinder" else 0.45)  # (the cylinder's caps and rims apart)
+    expect = exact[side] / np.linalg.norm(exact[side], axis=1, keepdims=True)
+    np.testing.assert_allclose(n[side], expect, atol=2e-6)
+    # the copies of every seam vertex (the same position, other UVs) share one normal
+    key = np.round(p, 5)
+    _, inverse, counts = np.unique(key, axis=0, return_inverse=True, return_counts=True)
+    inverse = inverse.reshape(-1)
+    seam = (counts[inverse] > 1) & side
+    assert seam.sum() >= 10
+    for v in np.flatnonzero(seam):
+        twins = np.flatnonzero(inverse == inverse[v])
+        np.testing.assert_allclose(n[twins], np.repeat(n[v:v + 1], len(twins), 0), atol=1e-6)
+
+
+def test_a_scene_nodes_transform_turns_the_files_normals_and_bad_ones_fall_back(tmp_path):
+    """A glTF node's rotation reaches the normals as it does the positions; a normal of no length in the
+    file is replaced by the faces' own."""
+    sphere = trimesh.load(SAMPLES / "sphere.obj", process=False)
+    normals = np.asarray(sphere.vertex_normals).copy()
+    turn = trimesh.transformations.rotation_matrix(0.6, [0.0, 0.0, 1.0])
+    scene = trimesh.Scene()
+    scene.add_geometry(trimesh.Trimesh(sphere.vertices, sphere.faces, vertex_normals=normals,
+                                       visual=sphere.visual, process=False), transform=turn)
+    path = tmp_path / "turned.glb"
+    scene.export(path)
+    m = load_mesh(path)
+    np.testing.assert_allclose(m.normals, normals @ turn[:3, :3].T, atol=1e-5)
+    bad = normals.copy()
+    bad[5] = 0.0
+    flat = from_trimesh(trimesh.Trimesh(sphere.vertices, sphere.faces, vertex_normals=bad, process=False),
+                        uv=np.asarray(sphere.visual.uv))
+    assert np.isfinite(flat.normals).all()
+    assert float(flat.normals[5] @ normals[5]) > 0.98  # the faces' normal there, close to the file's true one
+    np.testing.assert_allclose(np.delete(flat.normals, 5, 0), np.delete(normals, 5, 0), atol=1e-6)
+
+
 def test_xatlas_for_a_mesh_without_uvs():
     m = load_mesh(SAMPLES / "blob_nouv.obj")
     assert m.uv_source == "xatlas"
