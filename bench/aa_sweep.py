@@ -12,6 +12,7 @@ the ``--aa`` renderer uploads is counted.
 
 from __future__ import annotations
 
+import dataclasses
 import statistics
 import time
 from collections.abc import Callable
@@ -38,11 +39,15 @@ QUICK = {"size": 64, "distances": (1.0, 4.0, 16.0), "elevations": (10.0, 40.0), 
          "frames": 1}
 INTERIOR_EROSION = 2  # px
 RELIEF_RESOLUTION = 1024
-#: label → (kind, options); kind "path" takes (aa, msaa or None for the renderer's default, spp)
+#: --aa's supersamples in the sweep's accurate setting (`--aa --samples 16`)
+ACCURATE_AA_SAMPLES = 16
+#: label → (kind, options); kind "path" takes (aa, msaa or None for the renderer's default, spp, and
+#: optionally --aa's supersamples where CSG is needed, the default's otherwise)
 METHODS: dict[str, tuple] = {
     "point": ("path", (False, None, 1)),
     "--aa": ("path", (True, None, 1)),
     "--aa, MSAA off": ("path", (True, 0, 1)),
+    f"--aa --samples {ACCURATE_AA_SAMPLES}": ("path", (True, None, 1, ACCURATE_AA_SAMPLES)),
     "4 spp": ("path", (False, None, 4)),
     "16 spp": ("path", (False, None, 16)),
     f"relief {RELIEF_RESOLUTION}²": ("relief", RELIEF_RESOLUTION),
@@ -155,18 +160,23 @@ def run_sweep(settings: SweepSettings, advance: Callable[[str], None] = lambda _
 
 
 class _PathRenderers:
-    """The path shader's renderers of one scene, by ``(aa, msaa)`` (``msaa`` None: the default)."""
+    """The path shader's renderers of one scene, by ``(aa, msaa, aa_samples)`` (``msaa`` None: the default;
+    ``aa_samples`` None: --aa's default supersamples)."""
 
     def __init__(self, ctx, mesh, detail, size: tuple[int, int]) -> None:
         self.ctx, self.mesh, self.detail, self.size = ctx, mesh, detail, size
         self.made: dict[tuple, object] = {}
 
-    def get(self, aa: bool, msaa: int | None):
+    def get(self, aa: bool, msaa: int | None, aa_samples: int | None = None):
         from path_detail.render.renderer import Renderer, RenderOptions
 
-        key = (aa, msaa)
+        key = (aa, msaa, aa_samples)
         if key not in self.made:
-            opts = RenderOptions(aa=aa) if msaa is None else RenderOptions(aa=aa, msaa=msaa)
+            opts = RenderOptions(aa=aa)
+            if msaa is not None:
+                opts = dataclasses.replace(opts, msaa=msaa)
+            if aa_samples is not None:
+                opts = dataclasses.replace(opts, aa_samples=aa_samples)
             self.made[key] = Renderer(self.mesh, self.size, self.detail, opts, ctx=self.ctx)
         return self.made[key]
 
@@ -208,8 +218,8 @@ def sweep_scene(ctx, name: str, settings: SweepSettings, rows: list[dict], advan
         point_ms = None
         for label, (kind, opt) in METHODS.items():
             if kind == "path":
-                aa, msaa, spp = opt
-                r = paths.get(aa, msaa)
+                aa, msaa, spp, *n = opt
+                r = paths.get(aa, msaa, *n)
                 img = r.render(cam, DEFAULT_LIGHT, samples=spp).color
                 ms = r.time(cam, DEFAULT_LIGHT, frames=settings.frames, warmup=1,
                             samples_per_pixel=spp).ms_per_frame if settings.frames else None
@@ -313,8 +323,9 @@ def targets(rows: list[dict], scenes: dict[str, dict]) -> list[dict]:
     return out
 
 
-def scene_targets(rows: list[dict], name: str, info: dict) -> list[tuple[str, bool, str]]:
-    aa = _pick(rows, name, "distance", "--aa")
+def _accuracy_targets(rows: list[dict], name: str, method: str) -> list[tuple[str, bool, str]]:
+    """The distance sweep's accuracy targets of issue 14 for ``method``."""
+    aa = _pick(rows, name, "distance", method)
     ss4 = _pick(rows, name, "distance", "4 spp")
     ss16 = _pick(rows, name, "distance", "16 spp")
     ds = sorted(aa)
@@ -322,24 +333,44 @@ def scene_targets(rows: list[dict], name: str, info: dict) -> list[tuple[str, bo
     ratios = {d: aa[d]["rmse"] / ss4[d]["rmse"] for d in ds if ss4[d]["rmse"]}
     if ratios:
         worst = max(ratios, key=ratios.get)
-        out.append(("--aa whole-image RMSE ≤ 4 spp's at every D", all(r <= 1.0 for r in ratios.values()),
-                    f"--aa ÷ 4 spp {min(ratios.values()):.2f}–{max(ratios.values()):.2f} (worst D {worst:g}: "
+        out.append((f"{method} whole-image RMSE ≤ 4 spp's at every D", all(r <= 1.0 for r in ratios.values()),
+                    f"{method} ÷ 4 spp {min(ratios.values()):.2f}–{max(ratios.values()):.2f} (worst D {worst:g}: "
                     f"{aa[worst]['rmse']:.4f} vs {ss4[worst]['rmse']:.4f})"))
     if len(ds) > 1:
         near, far = ds[0], ds[-1]
         a0, a1 = aa[near]["rmse_interior"], aa[far]["rmse_interior"]
         if a0 and a1 is not None:
-            out.append((f"--aa interior RMSE at D {far:g} ≤ 1.5× D {near:g}", a1 <= 1.5 * a0,
+            out.append((f"{method} interior RMSE at D {far:g} ≤ 1.5× D {near:g}", a1 <= 1.5 * a0,
                         f"{a1:.4f} vs {a0:.4f} ({a1 / a0:.2f}×)"))
     below = {d: (aa[d]["rmse_interior"], ss16[d]["rmse_interior"]) for d in ds if d >= 8.0}
     below = {d: ab for d, ab in below.items() if None not in ab}  # a view with no interior pixels says nothing
     if below:
-        out.append(("--aa interior RMSE below 16 spp's from D 8 on", all(a < b for a, b in below.values()),
+        out.append((f"{method} interior RMSE below 16 spp's from D 8 on", all(a < b for a, b in below.values()),
                     "; ".join(f"D {d:g}: {a:.4f} vs {b:.4f}" for d, (a, b) in below.items())))
-    timed = [r["ms_ratio"] for r in rows if r["scene"] == name and r["method"] == "--aa" and r["ms_ratio"]]
+    return out
+
+
+def _time_ratios(rows: list[dict], name: str, method: str) -> list[float]:
+    return [r["ms_ratio"] for r in rows if r["scene"] == name and r["method"] == method and r["ms_ratio"]]
+
+
+def scene_targets(rows: list[dict], name: str, info: dict) -> list[tuple[str, bool, str]]:
+    """Issue 14's targets for ``--aa``; then, where the sweep has it, the accurate setting's accuracy
+    targets (`--aa --samples 16`), its time beside them."""
+    out = _accuracy_targets(rows, name, "--aa")
+    timed = _time_ratios(rows, name, "--aa")
     if timed:
         out.append(("--aa time ≤ 2× point sampling (every view of both sweeps)", max(timed) <= 2.0,
                     f"{min(timed):.2f}–{max(timed):.2f}× (median {statistics.median(timed):.2f}×)"))
+    accurate = f"--aa --samples {ACCURATE_AA_SAMPLES}"
+    if any(r["scene"] == name and r["method"] == accurate for r in rows):
+        out += _accuracy_targets(rows, name, accurate)
+        timed, ss16 = _time_ratios(rows, name, accurate), _time_ratios(rows, name, "16 spp")
+        if timed:
+            out.append((f"{accurate} time ≤ 2× point sampling (every view of both sweeps)", max(timed) <= 2.0,
+                        f"{min(timed):.2f}–{max(timed):.2f}× (median {statistics.median(timed):.2f}×; 16 spp: "
+                        f"median {statistics.median(ss16):.2f}×)" if ss16 else
+                        f"{min(timed):.2f}–{max(timed):.2f}× (median {statistics.median(timed):.2f}×)"))
     g, tb = info["texture_growth"], info["texture_bytes"]
     out.append(("texture memory growth ≤ 1/3", g <= 1.0 / 3.0 + 1e-9,
                 f"--aa uploads {tb['--aa']} B against grid+data {tb['grid+data']} B (+{100 * g:.1f}%)"))
@@ -428,6 +459,7 @@ def plot(res: dict, dest: Path) -> None:
             ("grazing", "rmse", "whole image"), ("grazing", "rmse_interior", "interior")]
     fig, axes = plt.subplots(len(names), len(cols), figsize=(4.2 * len(cols), 3.4 * len(names)), squeeze=False)
     styles = {"point": ("k", "o", "-"), "--aa": ("tab:red", "s", "-"), "--aa, MSAA off": ("tab:red", "s", ":"),
+              f"--aa --samples {ACCURATE_AA_SAMPLES}": ("tab:orange", "s", "-"),
               "4 spp": ("tab:blue", "^", "-"), "16 spp": ("tab:green", "v", "-")}
     for i, name in enumerate(names):
         for j, (sweep, key, what) in enumerate(cols):

@@ -4,7 +4,9 @@ on the sweep's plane (bricks, 128², view 30,35,D, light 60,50; sRGB RMSE agains
     python bench/far_budget.py                  # bench/results/far-budget.{md,json}
     python bench/far_budget.py --distances 8 --report r.json
 
-Rows, all in one process: ``--aa`` as shipped; the exact walk alone (no pyramid); 16 spp; the pyramid alone
+Rows, all in one process: ``--aa`` as shipped; the exact walk alone (no pyramid); the same with 16
+supersamples, and ``--aa --samples 16`` (its blend starts later, ``render.renderer.far_blend_scale``); 16 spp;
+the pyramid alone
 (its blend weight forced to 1); the same shading from pyramids of 1, 0.5 and 0.25 cells a texel read by an
 8×8 grid of nearest taps over the exact footprint (level 0), which separates the shading model from the
 stored pyramid's resolution and filter; and the 64-spp reference against 256 spp at the largest D. The
@@ -32,9 +34,11 @@ from path_detail.encode.tolerances import DEFAULT_FOV, DEFAULT_LIGHT
 ROOT = Path(__file__).resolve().parents[1]
 SAMPLES = ROOT / "samples"
 SHADER = ROOT / "render" / "shaders" / "detail_filtered.glsl"
+#: the supersamples of the accurate setting's rows (`--aa --samples 16`)
+ACCURATE = aa_sweep.ACCURATE_AA_SAMPLES
 #: the pyramid alone: far_weight's blend replaced by 1
-_WEIGHT = "return smoothstep(FAR_BLEND_START, FAR_MIX, cells)"
-_ALONE = "return 1.0 + 0.0 * smoothstep(FAR_BLEND_START, FAR_MIX, cells)"
+_WEIGHT = "return smoothstep(k * FAR_BLEND_START, k * FAR_MIX, cells)"
+_ALONE = "return 1.0 + 0.0 * smoothstep(k * FAR_BLEND_START, k * FAR_MIX, cells)"
 #: the exact footprint's box: 8x8 nearest taps on level 0 in place of the shipped taps
 _TAPS_START, _TAPS_END = "    // the footprint's box by hand", "    A = u_far_offset0"
 _BOX = """    vec4 A = vec4(0.0);
@@ -96,7 +100,7 @@ def run(args: argparse.Namespace, advance) -> dict:
     from path_detail.render.context import get_context, gl_renderer
     from path_detail.render.detail import load_detail
     from path_detail.render.mesh import load_mesh
-    from path_detail.render.renderer import Renderer, RenderOptions
+    from path_detail.render.renderer import Renderer, RenderOptions, far_blend_scale
 
     ctx = get_context()
     mesh = load_mesh(SAMPLES / "plane.obj")
@@ -137,6 +141,10 @@ def run(args: argparse.Namespace, advance) -> dict:
     bare = dataclasses.replace(detail, far=None)
     rows.append(row("the exact walk alone (no pyramid)",
                     {d: draw(bare, RenderOptions(aa=True), d) for d in args.distances}))
+    rows.append(row(f"the exact walk alone, {ACCURATE} supersamples",
+                    {d: draw(bare, RenderOptions(aa=True, aa_samples=ACCURATE), d) for d in args.distances}))
+    rows.append(row(f"`--aa --samples {ACCURATE}` (the blend {far_blend_scale(ACCURATE):g}× later)",
+                    {d: draw(detail, RenderOptions(aa=True, aa_samples=ACCURATE), d) for d in args.distances}))
     rows.append(row("16 spp", {d: draw(detail, RenderOptions(), d, 16) for d in args.distances}))
     advance("pyramid alone")
     _variant(alone)

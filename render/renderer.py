@@ -117,6 +117,13 @@ def screen_box(positions: np.ndarray, view_projection: np.ndarray, size: tuple[i
     return (x0, y0, max(x1 - x0, 0), max(y1 - y0, 0))
 
 
+def far_blend_scale(aa_samples: int) -> float:
+    """How much later (in footprint) ``--aa``'s far-view blend starts with ``aa_samples`` supersamples than
+    with the default 4: ``sqrt(aa_samples) / 2`` within [1, 2] (``far_weight`` in
+    ``shaders/detail_filtered.glsl``, the same numbers)."""
+    return min(max(0.5 * math.sqrt(aa_samples), 1.0), 2.0)
+
+
 def footprint_cells_bound(positions: np.ndarray, faces: np.ndarray, uvs: np.ndarray,
                           view_projection: np.ndarray, size: tuple[int, int], cells: tuple[int, int],
                           pad: float = 1.25, max_clipped: int = 2000) -> float:
@@ -438,7 +445,8 @@ class Renderer(ProgramOwner):
                 m, n = self.detail.grid.shape[:2]
                 bound = footprint_cells_bound(self.mesh.positions, self.mesh.faces, self.mesh.uvs, vp,
                                               self.size, (n, m))
-                self._near, self._near_key = bound < FAR_BLEND_START, key
+                start = far_blend_scale(int(self.defines["CONFIG_AA_SAMPLES"])) * FAR_BLEND_START
+                self._near, self._near_key = bound < start, key
         upload_view_and_light(self.program, vp, camera, light, self.options.light_color, self.options.ambient)
         if self.msaa:
             self._coverage["u_view_projection"].write(np.asarray(vp, dtype=np.float32).T.copy().tobytes())

@@ -161,6 +161,32 @@ def test_pixels_below_the_blend_start_are_the_exact_aa(ctx):
     b.release()
 
 
+def test_more_supersamples_start_the_blend_later_and_the_renderer_knows_it(ctx):
+    """With 16 supersamples the blend starts at twice the footprint (far_blend_scale): a view whose
+    footprints stay below 3 cells (bound 1.78) is drawn without the pyramid's code by the renderer, and is
+    what the program with it draws, bit for bit (weight 0); with 4, that view needs the pyramid."""
+    from path_detail.render.renderer import far_blend_scale
+
+    assert [far_blend_scale(n) for n in (1, 4, 9, 16, 64)] == [1.0, 1.0, 1.5, 2.0, 2.0]
+    mesh = load_mesh(SAMPLES / "plane.obj")
+    detail = load_detail(SAMPLES / "bricks.paths.json")
+    assert detail.ensure_far()
+    size = (48, 48)
+    cam = orbit_camera(mesh.centre, mesh.radius, (30.0, 60.0, 3.0), 35.0, size)
+    auto = Renderer(mesh, size, detail, RenderOptions(aa=True, aa_samples=16), ctx=ctx)
+    always = Renderer(mesh, size, detail, RenderOptions(aa=True, aa_samples=16), ctx=ctx)
+    always._near_defines = None
+    four = Renderer(mesh, size, detail, RenderOptions(aa=True), ctx=ctx)
+    a, b = auto.render(cam, LIGHT), always.render(cam, LIGHT)
+    four.render(cam, LIGHT)
+    assert auto.drawn_defines["VARIANT_FAR"] == 0 and always.drawn_defines["VARIANT_FAR"] == 1
+    assert four.drawn_defines["VARIANT_FAR"] == 1
+    for name in ("color", "hit", "normal", "tnormal"):
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
+    for r in (auto, always, four):
+        r.release()
+
+
 def _exact_footprint_cells(cam, size, cells) -> float:
     """The largest footprint (far_weight's: the longer UV change per pixel along x or y, in cells) over the
     plane's pixels, from each pixel centre's ray met with the plane y = 0 (u = (x + 1) / 2, v = (1 - z) / 2)."""
