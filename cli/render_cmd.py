@@ -64,7 +64,8 @@ def render(
     samples: Annotated[int | None, typer.Option("--samples", min=1, max=1024, help="Samples per pixel: "
                                                 "stratified supersampling (64 makes a converged reference); "
                                                 f"with --aa, its supersamples (default {DEFAULT_AA_SAMPLES}; 16: "
-                                                "below 16 spp's error near and far, in under half its time).")] = None,
+                                                "about 16 spp's error or less, near and far, in under half "
+                                                "its time).")] = None,
     flat: Annotated[bool, typer.Option("--flat", help="Do not track the mesh's curvature along the ray.")] = False,
     aov: Annotated[str | None, typer.Option("--aov", help="Extra EXR buffers: depth,normal,feature.")] = None,
     time_it: Annotated[bool, typer.Option("--time", help="Also measure ms/frame after writing the image "
