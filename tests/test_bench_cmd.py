@@ -87,13 +87,22 @@ def test_bench_aa_draws_what_render_aa_draws(tmp_path, monkeypatch):
     np.testing.assert_array_equal(frames[0].color, frames[1].color)
 
 
+def _sweep_module():
+    """bench/aa_sweep.py, imported from its file (bench/ is not a package)."""
+    import importlib.util
+    import sys
+
+    spec = importlib.util.spec_from_file_location("aa_sweep", SAMPLES.parent / "bench" / "aa_sweep.py")
+    sweep = importlib.util.module_from_spec(spec)
+    sys.modules.setdefault("aa_sweep", sweep)  # (its dataclasses look their module up)
+    spec.loader.exec_module(sweep)
+    return sweep
+
+
 def test_sweep_counts_the_bytes_of_buffers_and_textures():
     """bench/aa_sweep.py's memory column: on desktop GL the renderer's grid is a storage buffer
     (CONFIG_DATA_BUFFER; --aa keeps the data a texture), the far-view pyramid mipmapped textures; all count,
     the chain in full."""
-    import importlib.util
-    import sys
-
     import moderngl
 
     from path_detail.encode.encoder import encode_scene
@@ -102,10 +111,7 @@ def test_sweep_counts_the_bytes_of_buffers_and_textures():
     from path_detail.render.detail import as_detail
     from path_detail.render.renderer import Renderer, RenderOptions
 
-    spec = importlib.util.spec_from_file_location("aa_sweep", SAMPLES.parent / "bench" / "aa_sweep.py")
-    sweep = importlib.util.module_from_spec(spec)
-    sys.modules.setdefault("aa_sweep", sweep)  # (its dataclasses look their module up)
-    spec.loader.exec_module(sweep)
+    sweep = _sweep_module()
     scene = load_bench_scene(SAMPLES / "bricks.paths.json")
     detail = as_detail(encode_scene(scene.scene, far=True).encoded, scene.name)
     ctx = get_context()
@@ -117,3 +123,30 @@ def test_sweep_counts_the_bytes_of_buffers_and_textures():
         assert sweep.gl_texture_bytes(r._textures[2:]) == detail.far_nbytes
     finally:
         r.release()
+
+
+
+def test_sweep_targets_judge_the_default_and_the_accurate_setting_each_on_its_own_rows():
+    """The sweep's Targets: issue 14's accuracy targets for --aa and for `--aa --samples 16` from their own
+    rows (below 16 spp from D 8 on: met for the one that is, missed for the other), the time target for both."""
+    sweep = _sweep_module()
+    accurate = f"--aa --samples {sweep.ACCURATE_AA_SAMPLES}"
+    interior = {"--aa": (0.003, 0.010, 0.008), accurate: (0.0013, 0.0044, 0.0056), "16 spp": (0.0026, 0.0058, 0.0082),
+                "4 spp": (0.007, 0.017, 0.022)}
+    whole = {"--aa": 0.005, accurate: 0.004, "16 spp": 0.002, "4 spp": 0.008}
+    times = {"--aa": 3.0, accurate: 6.0, "16 spp": 16.0, "4 spp": 4.0}
+    rows = [{"scene": "plane", "sweep": "distance", "x": d, "method": m, "rmse": whole[m], "rmse_interior": e,
+             "ms_ratio": times[m]}
+            for m, es in interior.items() for d, e in zip((1.0, 8.0, 16.0), es, strict=True)]
+    info = {"texture_growth": 0.27, "texture_bytes": {"--aa": 127, "grid+data": 100}}
+    got = {t: m for t, m, _ in sweep.scene_targets(rows, "plane", info)}
+    assert got["--aa interior RMSE below 16 spp's from D 8 on"] is False
+    assert got[f"{accurate} interior RMSE below 16 spp's from D 8 on"] is True
+    assert got["--aa whole-image RMSE ≤ 4 spp's at every D"] is True
+    assert got[f"{accurate} interior RMSE at D 16 ≤ 1.5× D 1"] is False
+    assert got["--aa time ≤ 2× point sampling (every view of both sweeps)"] is False
+    assert got[f"{accurate} time ≤ 2× point sampling (every view of both sweeps)"] is False
+    assert got["texture memory growth ≤ 1/3"] is True
+    # a sweep without the accurate setting's rows judges --aa alone
+    plain = {t for t, _, _ in sweep.scene_targets([r for r in rows if r["method"] != accurate], "plane", info)}
+    assert not any(accurate in t for t in plain)
