@@ -18,10 +18,11 @@ uniform vec4 u_far_scale0;
 uniform vec4 u_far_offset1;
 uniform vec4 u_far_scale1;
 
-// The blend (docs/geometry.md "Far views"). Between 1 and a few cells a pixel the exact region sampling
-// misses what lies beside the centre ray and the pyramid (level 0: sqrt 2 cells a texel) blurs and
-// models: their errors are of different kinds, so a mix is closer than either (bricks, 128², sRGB RMSE
-// against 64 spp). The weight rises from FAR_BLEND_START to FAR_MIX cells, holds FAR_MIX_WEIGHT (the
+// The blend (docs/geometry.md "Far views"). Between 1 and a few cells a pixel the exact walk's few
+// supersamples (where CSG is needed) undersample the footprint and the pyramid (level 0: sqrt 2 cells a
+// texel) blurs and models: their errors are of different kinds, so a mix is closer than either (bricks,
+// 128², sRGB RMSE against 64 spp). The weight rises from FAR_BLEND_START to FAR_MIX cells (both times k,
+// far_weight), holds FAR_MIX_WEIGHT (the
 // exact colour keeps the rest) and reaches 1 at FAR_BLEND_END, from where the pyramid alone shades and
 // the walk is skipped. Continuous in the footprint, so a zoom does not pop.
 // FAR_BLEND_START (generated from encode/tolerances.py, which the renderer's choice of variant reads too):
