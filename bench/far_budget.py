@@ -37,8 +37,8 @@ SHADER = ROOT / "render" / "shaders" / "detail_filtered.glsl"
 #: the supersamples of the accurate setting's rows (`--aa --samples 16`)
 ACCURATE = aa_sweep.ACCURATE_AA_SAMPLES
 #: the pyramid alone: far_weight's blend replaced by 1
-_WEIGHT = "return smoothstep(k * FAR_BLEND_START, k * FAR_MIX, cells)"
-_ALONE = "return 1.0 + 0.0 * smoothstep(k * FAR_BLEND_START, k * FAR_MIX, cells)"
+_WEIGHT = "return smoothstep(k * FAR_BLEND_START, mix_at, cells)"
+_ALONE = "return 1.0 + 0.0 * smoothstep(k * FAR_BLEND_START, mix_at, cells)"
 #: the exact footprint's box: 8x8 nearest taps on level 0 in place of the shipped taps
 _TAPS_START, _TAPS_END = "    // the footprint's box by hand", "    A = u_far_offset0"
 _BOX = """    vec4 A = vec4(0.0);

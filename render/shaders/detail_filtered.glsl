@@ -39,16 +39,18 @@ const int FAR_MAX_TAPS = 8;     // most taps along its longer side
 
 // The pyramid's weight for a footprint duv = (dFdx(uv), dFdy(uv)). The thresholds are those of the
 // default 4 supersamples; the exact walk's error grows with its supersamples' spacing (the footprint over
-// sqrt N), so with N of them the blend starts and reaches its mix sqrt(N) / 2 times later, up to twice
-// (16 and more; far_blend_scale, which the renderer's choice of variant reads, is the same), and the
-// pyramid alone still shades from FAR_BLEND_END on. With 16 the walk is below 16 spp's error where 4
-// needed the pyramid (bench/results/far-budget.md).
+// sqrt N), so with N of them the blend starts k = sqrt(N) / 2 times later, up to twice (16 and more;
+// far_blend_scale, which the renderer's choice of variant reads, is the same), and reaches its mix
+// (1 + k) / 2 times later; the pyramid alone still shades from FAR_BLEND_END on. Fitted with 16 on the
+// bricks (the walk alone below 16 spp's error where 4 needed the pyramid) and on fine grooves several to
+// a pixel (where the pyramid stays better from 4 cells on): bench/results/far-budget.md.
 float far_weight(vec4 duv) {
     vec2 g = vec2(u_grid_size);
     float cells = max(length(duv.xy * g), length(duv.zw * g));
     float k = clamp(0.5 * sqrt(float(CONFIG_AA_SAMPLES)), 1.0, 2.0);  // (1 for 4: the same numbers)
-    return smoothstep(k * FAR_BLEND_START, k * FAR_MIX, cells)
-         * mix(FAR_MIX_WEIGHT, 1.0, smoothstep(k * FAR_MIX, FAR_BLEND_END, cells));
+    float mix_at = (0.5 + 0.5 * k) * FAR_MIX;
+    return smoothstep(k * FAR_BLEND_START, mix_at, cells)
+         * mix(FAR_MIX_WEIGHT, 1.0, smoothstep(mix_at, FAR_BLEND_END, cells));
 }
 
 // The features' colour per unit of their share, from facets the moments imply (docs/geometry.md "Far
