@@ -43,12 +43,16 @@ def _interior(ref):
     return binary_erosion(ref.color[..., 3] > 0.999, iterations=2)
 
 
-def test_a_far_plane_of_fine_grooves_converges_to_the_reference_mean(ctx, grooves):
+@pytest.mark.parametrize("aa_samples", [4, 16])
+def test_a_far_plane_of_fine_grooves_converges_to_the_reference_mean(ctx, grooves, aa_samples):
+    """Several grooves to a pixel: the pyramid decides, with 4 supersamples and with 16 (whose blend starts
+    later, and reaches its mix soon enough: at 6 cells its mean was 0.0048 bright)."""
     mesh, detail = grooves
     size = 48
     cam = orbit_camera(mesh.centre, mesh.radius, (30.0, 60.0, 4.0), 35.0, (size, size))
-    far = Renderer(mesh, (size, size), detail, RenderOptions(aa=True), ctx=ctx)
-    exact = Renderer(mesh, (size, size), dataclasses.replace(detail, far=None), RenderOptions(aa=True), ctx=ctx)
+    opts = RenderOptions(aa=True, aa_samples=aa_samples)
+    far = Renderer(mesh, (size, size), detail, opts, ctx=ctx)
+    exact = Renderer(mesh, (size, size), dataclasses.replace(detail, far=None), opts, ctx=ctx)
     assert far.defines["VARIANT_FAR"] == 1 and "VARIANT_FAR" not in exact.defines
     point = Renderer(mesh, (size, size), detail, RenderOptions(), ctx=ctx)
     ref = point.render(cam, LIGHT, samples=64)
