@@ -38,7 +38,7 @@ from rich.progress import Progress
 from scipy.ndimage import binary_erosion
 
 from path_detail.cli.common import atomic_output
-from path_detail.encode.tolerances import BENCH_VIEWS, DEFAULT_FOV, DEFAULT_LIGHT, REFERENCE_SAMPLES
+from path_detail.encode.tolerances import BENCH_VIEWS, DEFAULT_AA_SAMPLES, DEFAULT_FOV, DEFAULT_LIGHT, REFERENCE_SAMPLES
 
 ROOT = Path(__file__).resolve().parents[1]
 SAMPLES = ROOT / "samples"
@@ -55,9 +55,9 @@ SCENES = [
 VIEWS = dict(BENCH_VIEWS)
 LIGHT = DEFAULT_LIGHT
 FIGURE_VIEW = (15.0, 60.0, 1.6)  # the bricks from afar: joints one or two pixels wide at 256²
-#: (label, --aa, samples per pixel)
-METHODS = [("point", False, 1), ("--aa", True, 1), ("ss1", False, 1), ("ss2", False, 2), ("ss4", False, 4),
-           ("ss16", False, 16)]
+#: (label, --aa's supersamples where CSG is needed (0: point sampling), samples per pixel)
+METHODS = [("point", 0, 1), ("--aa", DEFAULT_AA_SAMPLES, 1), ("--aa --samples 16", 16, 1), ("ss1", 0, 1),
+           ("ss2", 0, 2), ("ss4", 0, 4), ("ss16", 0, 16)]
 
 
 class _Parser(argparse.ArgumentParser):
@@ -174,15 +174,16 @@ def views_main(args: argparse.Namespace) -> int:
         for name, model, det in [] if args.figure_only else SCENES:
             mesh = load_mesh(SAMPLES / model)
             detail = load_detail(SAMPLES / det if det else find_sidecar(mesh.source))
-            renderers = {aa: Renderer(mesh, size, detail, RenderOptions(aa=aa), ctx=ctx) for aa in (False, True)}
+            renderers = {n: Renderer(mesh, size, detail, RenderOptions(aa=n > 0, aa_samples=n or DEFAULT_AA_SAMPLES),
+                                     ctx=ctx) for n in dict.fromkeys(n for _, n, _ in METHODS)}
             for view_name, view in VIEWS.items():
                 progress.update(task, description=f"{name} {view_name}")
                 cam = orbit_camera(mesh.centre, mesh.radius, view, DEFAULT_FOV, size)
-                ref = renderers[False].render(cam, LIGHT, samples=args.reference_samples)
+                ref = renderers[0].render(cam, LIGHT, samples=args.reference_samples)
                 inside = binary_erosion(ref.color[..., 3] > 0.999, iterations=1)
                 point_ms = None
-                for label, aa, spp in METHODS:
-                    r = renderers[aa]
+                for label, n, spp in METHODS:
+                    r = renderers[n]
                     img = r.render(cam, LIGHT, samples=spp)
                     ms = r.time(cam, LIGHT, frames=args.frames, warmup=1, samples_per_pixel=spp).ms_per_frame
                     flip, fmap = flip_error(ref.color, img.color)

@@ -63,9 +63,9 @@ def render(
                                       "isolated features, supersampling where CSG is needed.")] = False,
     samples: Annotated[int | None, typer.Option("--samples", min=1, max=1024, help="Samples per pixel: "
                                                 "stratified supersampling (64 makes a converged reference); "
-                                                f"with --aa, its supersamples (default {DEFAULT_AA_SAMPLES}; 16: "
-                                                "about 16 spp's error or less, near and far, in under half "
-                                                "its time).")] = None,
+                                                f"with --aa, its supersamples where CSG is needed (default "
+                                                f"{DEFAULT_AA_SAMPLES}; 16: finer junctions and ends, near and "
+                                                "far, at about twice the time).")] = None,
     flat: Annotated[bool, typer.Option("--flat", help="Do not track the mesh's curvature along the ray.")] = False,
     aov: Annotated[str | None, typer.Option("--aov", help="Extra EXR buffers: depth,normal,feature.")] = None,
     time_it: Annotated[bool, typer.Option("--time", help="Also measure ms/frame after writing the image "
