@@ -187,8 +187,9 @@ bool end_within_reach(Element e, Frame f, Ray r, vec4 duv) {
 // end within the footprint's reach. ext: the visible point of the footprint's centre and the margin
 // for its light ray (traced in detail_aa's job loop; margin < 0: none to trace, acc holds).
 float region_sample(SurfaceFrame sf, int rec, CellRay cr, vec4 duv, inout vec3 acc, inout vec3 acc0,
-                    inout Pick pick, out vec4 ext) {
+                    inout Pick pick, out vec4 ext, out vec2 beyond) {
     ext = vec4(0.0, 0.0, 0.0, -1.0);
+    beyond = vec2(0.0);
     Ray r = cr.r;
     if (r.hB > -1e-9) return -1.0;
     Element e = load_element(rec);
@@ -294,7 +295,19 @@ float region_sample(SurfaceFrame sf, int rec, CellRay cr, vec4 duv, inout vec3 a
         float key;
         int w = envelope_winner(0, 0.5 * (a + b), key);
         if (w == -2) continue;
-        if (w == -1 && key > cr.t_out + 1e-6) continue;  // the base beyond this cell: not resolved here
+        if (w == -1 && key > cr.t_out + 1e-6) {
+            // the base beyond this cell: not resolved here, but the element's own shadow on it is known:
+            // its share of the footprint and the part of that the light meets first (the base event's)
+#if VARIANT_SHADOWS
+            float sb = footprint_cdf(fp, b) - footprint_cdf(fp, a);
+            if (sb > 0.0) {
+                float ca = d0 + a + dd * t_base;
+                float cb = d0 + b + dd * t_base;
+                beyond += vec2(sb, sf.lt.z > 0.0 ? lit_share(-1, ca, cb, a, b, fp) : 0.0);
+            }
+#endif
+            continue;
+        }
         float share = footprint_cdf(fp, b) - footprint_cdf(fp, a);
         if (share <= 0.0) continue;
         vec3 nt = vec3(0.0, 0.0, 1.0);
@@ -455,8 +468,17 @@ void aa_query(vec3 pos, vec4 info, float margin) {
     ++gQ_n;
 }
 
+// The base event's lit share where it follows a region-sampled protruding element: that element's own
+// shadow on the base beyond its cell, over the footprint (1: none known)
+float gBaseLit;
+
 // Whether query q's answer is known without tracing (then in lit).
 bool aa_known(SurfaceFrame sf, int q, out float lit) {
+    if (gQ_margin[q] < -2.5) {
+        bool known = shadow_known(sf, gQ_pos[q], gQ_info[q], lit);
+        lit *= gBaseLit;
+        return known;
+    }
     if (gQ_margin[q] < 0.0) return shadow_known(sf, gQ_pos[q], gQ_info[q], lit);
     lit = 1.0;
     if (sf.lt.z <= 0.0) {
@@ -472,6 +494,13 @@ bool aa_known(SurfaceFrame sf, int q, out float lit) {
 // approximation, the trace's from the refined curve).
 float aa_verdict(Trace sh, int q) {
     vec3 pos = gQ_pos[q];
+    if (gQ_margin[q] < -2.5) {
+        // the base after a region: lit, or shadowed by that region's element, is its share; shadowed by
+        // another element, none
+        int region = int(-3.0 - gQ_margin[q] + 0.5);
+        bool other = shadow_verdict(sh, pos, gQ_info[q]) < 0.5 && int(sh.info.w) != region;
+        return other ? 0.0 : gBaseLit;
+    }
     if (gQ_margin[q] < 0.0) return shadow_verdict(sh, pos, gQ_info[q]);
     float tol = 2e-5 + 2e-3 / float(max(u_grid_size.x, u_grid_size.y));
     int other = int(sh.info.w);
@@ -524,6 +553,10 @@ DetailHit detail_aa_exact(SurfaceFrame sf, vec4 duv) {
     // shadows the colours are added in place and it never pauses).
     int it = 0;  // cells walked
     bool sample_cell = false;
+    int base_region = -1;  // the last region-sampled protruding element with base beyond its cell
+#if VARIANT_SHADOWS
+    gBaseLit = 1.0;
+#endif
     for (int round = 0; round <= CONFIG_MAX_STEPS + 1; ++round) {
         bool full = false;
         while (!sample_cell && it < CONFIG_MAX_STEPS && remain > 1e-4) {
@@ -600,7 +633,14 @@ DetailHit detail_aa_exact(SurfaceFrame sf, vec4 duv) {
                 vec3 part = vec3(0.0);
                 vec3 part0 = vec3(0.0);
                 vec4 ext;
-                got = region_sample(sf, rec, cr, duv, part, part0, pick, ext);
+                vec2 beyond;
+                got = region_sample(sf, rec, cr, duv, part, part0, pick, ext, beyond);
+#if VARIANT_SHADOWS
+                if (got >= 0.0 && u_h_top > 0.0 && beyond.x > 1e-9) {
+                    gBaseLit = clamp(beyond.y / beyond.x, 0.0, 1.0);
+                    base_region = rec;
+                }
+#endif
                 if (got >= 0.0) {
 #if VARIANT_SHADOWS
                     gEv_w[gEv_n] = remain;
@@ -633,7 +673,7 @@ DetailHit detail_aa_exact(SurfaceFrame sf, vec4 duv) {
             gEv_q0[gEv_n] = gQ_n;
             gEv_q1[gEv_n] = gQ_n + 1;
             ++gEv_n;
-            aa_query(end_pos, base, -1.0);
+            aa_query(end_pos, base, base_region >= 0 ? -3.0 - float(base_region) : -1.0);
 #else
             acc += remain * shade_point(sf, end_pos, base, 1.0).color;
 #endif

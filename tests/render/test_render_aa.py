@@ -389,3 +389,25 @@ def test_screen_box_is_the_window_for_a_vertex_behind_the_camera():
     assert screen_box(inside, vp, (40, 20)) == (19, 9, 12, 5)  # x 20..30, y 10..12.5 px, a pixel wider
     behind = np.vstack([inside, [[0.0, 0.0, -1.0]]])
     assert screen_box(behind, vp, (40, 20)) == (0, 0, 40, 20)
+
+
+def test_a_protrusions_shadow_on_the_base_beyond_its_cell_is_antialiased(ctx):
+    """A region-sampled protruding element shadows the base beyond its cell too: the base that the rest of
+    the footprint meets there takes the element's own shadow over the footprint (its share the light meets
+    first, in the element's profile plane), not one light ray's verdict for the whole footprint. On the
+    letters (48², middle distance) --aa's interior error is then well below 4 spp's (measured 0.0092 against
+    0.0138; 0.0171 with the one ray)."""
+    mesh = load_mesh(PLANE)
+    detail = load_detail(SAMPLES / "letters.paths.json")
+    size = (48, 48)
+    cam = orbit_camera(mesh.centre, mesh.radius, (30.0, 40.0, 1.5), 35.0, size)
+    point = Renderer(mesh, size, detail, RenderOptions(), ctx=ctx)
+    aa = Renderer(mesh, size, detail, RenderOptions(aa=True), ctx=ctx)
+    ref = point.render(cam, LIGHT, samples=64).color
+    inside = binary_erosion(ref[..., 3] > 0.999, iterations=2)
+    assert inside.sum() > 1000
+    err_aa = _srgb_rmse(aa.render(cam, LIGHT).color, ref, inside)
+    err_4 = _srgb_rmse(point.render(cam, LIGHT, samples=4).color, ref, inside)
+    assert err_aa < 0.8 * err_4, (err_aa, err_4)
+    point.release()
+    aa.release()
