@@ -298,8 +298,9 @@ float region_sample(SurfaceFrame sf, int rec, CellRay cr, vec4 duv, inout vec3 a
         if (w == -1 && key > cr.t_out + 1e-6) {
             // the base beyond this cell: not resolved here, but the element's own shadow on it is known:
             // its share of the footprint and the part of that the light meets first (the base event's)
-#if VARIANT_SHADOWS
-            float sb = footprint_cdf(fp, b) - footprint_cdf(fp, a);
+#if VARIANT_SHADOWS && HAS_PROTRUSION
+            // (only an element that rises above the base can shadow it; a scene without one skips this)
+            float sb = u_h_top > 0.0 ? footprint_cdf(fp, b) - footprint_cdf(fp, a) : 0.0;
             if (sb > 0.0) {
                 float ca = d0 + a + dd * t_base;
                 float cb = d0 + b + dd * t_base;
@@ -474,11 +475,13 @@ float gBaseLit;
 
 // Whether query q's answer is known without tracing (then in lit).
 bool aa_known(SurfaceFrame sf, int q, out float lit) {
+#if HAS_PROTRUSION
     if (gQ_margin[q] < -2.5) {
         bool known = shadow_known(sf, gQ_pos[q], gQ_info[q], lit);
         lit *= gBaseLit;
         return known;
     }
+#endif
     if (gQ_margin[q] < 0.0) return shadow_known(sf, gQ_pos[q], gQ_info[q], lit);
     lit = 1.0;
     if (sf.lt.z <= 0.0) {
@@ -494,6 +497,7 @@ bool aa_known(SurfaceFrame sf, int q, out float lit) {
 // approximation, the trace's from the refined curve).
 float aa_verdict(Trace sh, int q) {
     vec3 pos = gQ_pos[q];
+#if HAS_PROTRUSION
     if (gQ_margin[q] < -2.5) {
         // the base after a region: lit, or shadowed by that region's element, is its share; shadowed by
         // another element, none
@@ -501,6 +505,7 @@ float aa_verdict(Trace sh, int q) {
         bool other = shadow_verdict(sh, pos, gQ_info[q]) < 0.5 && int(sh.info.w) != region;
         return other ? 0.0 : gBaseLit;
     }
+#endif
     if (gQ_margin[q] < 0.0) return shadow_verdict(sh, pos, gQ_info[q]);
     float tol = 2e-5 + 2e-3 / float(max(u_grid_size.x, u_grid_size.y));
     int other = int(sh.info.w);
@@ -635,8 +640,8 @@ DetailHit detail_aa_exact(SurfaceFrame sf, vec4 duv) {
                 vec4 ext;
                 vec2 beyond;
                 got = region_sample(sf, rec, cr, duv, part, part0, pick, ext, beyond);
-#if VARIANT_SHADOWS
-                if (got >= 0.0 && u_h_top > 0.0 && beyond.x > 1e-9) {
+#if VARIANT_SHADOWS && HAS_PROTRUSION
+                if (got >= 0.0 && beyond.x > 1e-9) {
                     gBaseLit = clamp(beyond.y / beyond.x, 0.0, 1.0);
                     base_region = rec;
                 }
