@@ -24,7 +24,12 @@ import moderngl
 import numpy as np
 
 from path_detail.encode.errors import UsageError
-from path_detail.encode.tolerances import DEFAULT_AA_SAMPLES, DEFAULT_COVERAGE_SAMPLES, FAR_BLEND_START
+from path_detail.encode.tolerances import (
+    DEFAULT_AA_SAMPLES,
+    DEFAULT_COVERAGE_SAMPLES,
+    EMPTY_PASS_MIN_SHARE,
+    FAR_BLEND_START,
+)
 
 from .camera import Camera, direction
 from .context import get_context, gl_renderer, parking_framebuffer
@@ -256,6 +261,9 @@ class RenderOptions:
     aovs: bool = True  # draw the hit, normal and texture-normal buffers (False: the colour alone, faster)
     profile_stage: int = 0  # bench --profile: stop after a stage (config.glsl CONFIG_PROFILE_STAGE)
     data_buffers: bool = True  # the grid (and for point sampling the data) as storage buffers (CONFIG_DATA_BUFFER)
+    # the empty pass (draw): the fragments whose rays meet no element shaded by a small program first, where
+    # the grid has enough empty cells (None: encode.tolerances.EMPTY_PASS_MIN_SHARE; True/False: always/never)
+    empty_pass: bool | None = None
     background: tuple[float, float, float] = (0.02, 0.02, 0.025)
     light_color: tuple[float, float, float] = (1.0, 1.0, 1.0)
     ambient: tuple[float, float, float] = (0.08, 0.08, 0.08)
@@ -348,6 +356,7 @@ class Renderer(ProgramOwner):
         self._near = False  # the last view's variant is the one without the pyramid
         self._near_key = b""  # ... and its view-projection matrix
         self._programs: dict[bool, tuple[moderngl.Program, moderngl.VertexArray]] = {}
+        self._empty_programs: dict[bool, tuple[moderngl.Program, moderngl.VertexArray]] = {}
         self._vbo, self._ibo = mesh_buffers(self.ctx, mesh)
         self._make_framebuffers(size)
         self._textures: list[moderngl.Texture | moderngl.Buffer] = []
@@ -367,6 +376,36 @@ class Renderer(ProgramOwner):
                 self.detail.bind_samplers(program)
             self._programs[near] = (program, vao)
         return self._programs[near]
+
+    def _empty_defines(self, near: bool) -> dict[str, int] | None:
+        """The defines of the empty pass before the variant drawn for ``near`` (None: no empty pass):
+        point sampling's, with the detail, outside bench --profile's stages and the far-view pyramid's
+        variant (whose pixels blend the pyramid in)."""
+        defines = self._near_defines if near and self._near_defines is not None else self.defines
+        wanted = self.options.empty_pass
+        if wanted is None and self.detail is not None:
+            share = float((self.detail.grid[..., 1] < 0.5).mean())
+            wanted = share >= EMPTY_PASS_MIN_SHARE["aa" if self.options.aa else "point"]
+        if not wanted or self.detail is None or defines.get("VARIANT_FAR") or defines.get("CONFIG_PROFILE_STAGE"):
+            return None
+        return {**defines, "VARIANT_AA": 0, "VARIANT_EMPTY": 1}
+
+    def _empty_variant(self, near: bool) -> tuple[moderngl.Program, moderngl.VertexArray] | None:
+        defines = self._empty_defines(near)
+        if defines is None:
+            return None
+        near = near and self._near_defines is not None
+        if near not in self._empty_programs:
+            program = build_program(self.ctx, "surface.glsl", "surface.glsl", defines)
+            vao = mesh_vertex_array(self.ctx, program, self.mesh, (self._vbo, self._ibo))[0]
+            self.detail.bind_samplers(program)
+            self._empty_programs[near] = (program, vao)
+        return self._empty_programs[near]
+
+    @property
+    def empty_pass_drawn(self) -> bool:
+        """Whether the last view is drawn after the empty pass."""
+        return self._empty_defines(self._near) is not None
 
     @property
     def program(self) -> moderngl.Program:
@@ -447,22 +486,32 @@ class Renderer(ProgramOwner):
                                               self.size, (n, m))
                 start = far_blend_scale(int(self.defines["CONFIG_AA_SAMPLES"])) * FAR_BLEND_START
                 self._near, self._near_key = bound < start, key
-        upload_view_and_light(self.program, vp, camera, light, self.options.light_color, self.options.ambient)
+        empty = self._empty_variant(self._near)
+        for program in (self.program,) + ((empty[0],) if empty else ()):
+            self._upload(program, vp, camera, light)
         if self.msaa:
             self._coverage["u_view_projection"].write(np.asarray(vp, dtype=np.float32).T.copy().tobytes())
             self._resolve["u_near_far"].value = (float(camera.near), float(camera.far))
             self._resolve_box = screen_box(self.mesh.positions, vp, self.size)
+
+    def _upload(self, program: moderngl.Program, vp: np.ndarray, camera: Camera, light: tuple[float, float]) -> None:
+        """The view, light, base material and detail uniforms of one of the surface programs."""
+        upload_view_and_light(program, vp, camera, light, self.options.light_color, self.options.ambient)
+
+        def setter(name: str, value: object) -> None:
+            set_uniform(program, name, value)
+
         m = self.base_material
-        self._set("u_base_diffuse", tuple(m.diffuse))
-        self._set("u_base_specular", tuple(m.specular))
-        self._set("u_base_shininess", float(m.shininess))
+        setter("u_base_diffuse", tuple(m.diffuse))
+        setter("u_base_specular", tuple(m.specular))
+        setter("u_base_shininess", float(m.shininess))
         if self.detail is not None:
-            self.detail.set_uniforms(self._set)
+            self.detail.set_uniforms(setter)
             # the facet loops' bound as a uniform (a constant one gets unrolled, slower on llvmpipe)
-            self._set("u_point_limit", int(self.defines.get("CONFIG_MAX_HITS", 16)) - 1)
-            if "u_aa_offsets" in self.program:
+            setter("u_point_limit", int(self.defines.get("CONFIG_MAX_HITS", 16)) - 1)
+            if "u_aa_offsets" in program:
                 offsets = subpixel_offsets(int(self.defines["CONFIG_AA_SAMPLES"]))
-                self.program["u_aa_offsets"].write(np.asarray(offsets, dtype="f4").tobytes())
+                program["u_aa_offsets"].write(np.asarray(offsets, dtype="f4").tobytes())
 
     # -- drawing -----------------------------------------------------------------------------------
 
@@ -472,6 +521,11 @@ class Renderer(ProgramOwner):
         self.ctx.enable(moderngl.DEPTH_TEST)
         self.shaded_fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
         Detail.bind(self._textures)
+        empty = self._empty_variant(self._near)
+        if empty is not None:
+            # the empty pass first: where it shades the visible fragment, the surface program's fragment
+            # there has the same depth and fails the depth test (LESS), which skips whole blocks of them
+            draw_front_then_back(self.ctx, empty[1])
         draw_front_then_back(self.ctx, self.vao)
         if self.msaa:
             for target in (self.coverage_fbo, self.centre_fbo):
@@ -526,7 +580,8 @@ class Renderer(ProgramOwner):
         # moderngl rebinds the previously bound framebuffer when it creates one: never leave a released
         # framebuffer bound (a standalone context has no default framebuffer to fall back to)
         parking_framebuffer(self.ctx).use()
-        variants = [obj for pair in self._programs.values() for obj in reversed(pair)]
+        variants = [obj for programs in (self._programs, self._empty_programs) for pair in programs.values()
+                    for obj in reversed(pair)]
         for obj in (*self._textures, *self._targets, self._depth, self.fbo, *variants, self._vbo, self._ibo,
                     *self._extra):
             obj.release()

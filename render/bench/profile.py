@@ -10,9 +10,12 @@ Each stage is a shader variant compiled to stop after it (``CONFIG_PROFILE_STAGE
 4. ``+ hit``: the whole primary trace (profile intervals, CSG with priorities, refinement, later cells);
 5. ``+ shadows``: the light ray of §5.6; colour still unshaded;
 6. ``+ shading``: Blinn-Phong of the hit's material (colour attachment only);
-7. ``+ AOVs``: the hit, normal and texture-normal buffers written too: the full renderer.
+7. ``+ AOVs``: the hit, normal and texture-normal buffers written too: the full surface program.
 
-Beside them, in the same run: ``--aa`` with and without shadows, and relief mapping at 1024² with and
+The stages are the surface program alone. Beside them, in the same run: point sampling and ``--aa`` (with
+and without shadows) as ``render`` draws them — after the empty pass where the grid has enough empty cells
+(``RenderOptions.empty_pass``: the fragments whose rays meet no element shaded by a small program first,
+skipped by the surface program) —, and relief mapping at 1024² with and
 without 4× FSAA (the baselines of the speed targets). Every figure is the median ms/frame of
 ``frames`` rounds after ``warmup``, a round drawing every method of the view once in turn
 (``renderer.time_interleaved``, ``ctx.finish()`` around each draw); compare rows of one run only.
@@ -42,11 +45,12 @@ STAGES: tuple[tuple[str, dict], ...] = (
     ("+ frames", {"profile_stage": 3, "shadows": False, "aovs": False}),
     ("+ hit", {"profile_stage": 4, "shadows": False, "aovs": False}),
     ("+ shadows", {"profile_stage": 5, "shadows": True, "aovs": False}),
-    ("+ shading", {"shadows": True, "aovs": False}),
-    ("+ AOVs", {"shadows": True, "aovs": True}),
+    ("+ shading", {"shadows": True, "aovs": False, "empty_pass": False}),
+    ("+ AOVs", {"shadows": True, "aovs": True, "empty_pass": False}),
 )
-#: the other methods timed in the same run
+#: the other methods timed in the same run, as ``render`` draws them
 EXTRA: tuple[tuple[str, dict], ...] = (
+    ("point sampling", {"shadows": True, "aovs": True}),
     ("--aa", {"aa": True, "shadows": True}),
     ("--aa, no shadows", {"aa": True, "shadows": False}),
 )
@@ -110,13 +114,19 @@ def run_profile(scenes: list[str | Path], cfg: ProfileConfig, out_dir: str | Pat
                                     "defines": renderers["+ AOVs"].defines,
                                     # --aa as render --aa draws it: the far-view pyramid's code where the
                                     # view's footprints can reach it (Renderer.drawn_defines)
-                                    "aa_far": int(renderers["--aa"].drawn_defines.get("VARIANT_FAR", 0))})
+                                    "aa_far": int(renderers["--aa"].drawn_defines.get("VARIANT_FAR", 0)),
+                                    "marks": {label: _marks(renderers[label]) for label, _ in EXTRA}})
         for r in renderers.values():
             r.release()
     results["targets"] = profile_targets(results)
     (out / "profile.json").write_text(json.dumps(results, indent=1))
     (out / "profile.md").write_text(profile_markdown(results))
     return results
+
+
+def _marks(r: Renderer) -> str:
+    """The table's marks of a method as drawn for the last view: † the far-view pyramid's code, ‡ the empty pass."""
+    return (" †" if r.drawn_defines.get("VARIANT_FAR") else "") + (" ‡" if r.empty_pass_drawn else "")
 
 
 def profile_targets(results: dict) -> list[dict]:
@@ -129,7 +139,10 @@ def profile_targets(results: dict) -> list[dict]:
     def base(name: str) -> str:  # a mesh scene is named "<mesh>+<detail>"
         return name.split("+")[0]
 
-    per_px = {(base(r["scene"]), r["view"]): r["ms"]["+ AOVs"] / max(r["covered"], 1e-9) for r in results["rows"]}
+    def point(row) -> str:  # (a run before the empty pass has the full surface program alone)
+        return "point sampling" if "point sampling" in row["ms"] else "+ AOVs"
+
+    per_px = {(base(r["scene"]), r["view"]): r["ms"][point(r)] / max(r["covered"], 1e-9) for r in results["rows"]}
 
     def add(row, target, a, b, factor=1.0):
         ms, rounds = row["ms"], row.get("ms_rounds", {})
@@ -146,8 +159,8 @@ def profile_targets(results: dict) -> list[dict]:
                     "ratio": round(ratio, 4), "ratio_rounds": [round(x, 4) for x in per_round], "detail": detail})
 
     for row in results["rows"]:
-        add(row, f"point sampling ≤ {relief}", "+ AOVs", relief)
-        add(row, "--aa ≤ 2× point sampling", "--aa", "+ AOVs", 2.0)
+        add(row, f"point sampling ≤ {relief}", point(row), relief)
+        add(row, "--aa ≤ 2× point sampling", "--aa", point(row), 2.0)
         add(row, f"--aa ≤ {fsaa}", "--aa", fsaa)
         if base(row["scene"]) == "sphere" and ("bricks", row["view"]) in per_px:
             out.append({"scene": row["scene"], "view": row["view"], "target": "sphere ≤ 2× bricks per covered pixel",
@@ -167,9 +180,10 @@ def profile_markdown(results: dict) -> str:
              "that stops after it (`python -m path_detail.cli.main bench --profile`); ms/frame, with the "
              "stage's own share in parentheses. A round draws every method of the view once, in turn, so a "
              "drift of the machine's speed slows them all alike; a target's ratio is the median of the two "
-             "methods' ratios round by round, with their range. `--aa` is the one `render --aa` draws: with "
-             "the far-view pyramid's code (`VARIANT_FAR`, †) only in the views whose footprints can reach it. "
-             "Compare within this run only.", "",
+             "methods' ratios round by round, with their range. The stages are the surface program alone; "
+             "point sampling and `--aa` are what `render` draws: after the empty pass where the grid has "
+             "enough empty cells (‡), and `--aa` with the far-view pyramid's code (`VARIANT_FAR`, †) only in "
+             "the views whose footprints can reach it. Compare within this run only.", "",
              "| scene | view | " + " | ".join(stages) + " | " + " | ".join(extra) + " |",
              "|---|---|" + "---:|" * (len(stages) + len(extra))]
     for row in results["rows"]:
@@ -178,7 +192,8 @@ def profile_markdown(results: dict) -> str:
         for s in stages:
             cells.append(f"{ms[s]:.1f} ({ms[s] - prev:+.1f})")
             prev = ms[s]
-        cells += [f"{ms[k]:.1f}" + (" †" if k.startswith("--aa") and row.get("aa_far") else "") for k in extra]
+        marks = row.get("marks", {})
+        cells += [f"{ms[k]:.1f}" + marks.get(k, "") for k in extra]
         lines.append(f"| {row['scene']} | {row['view']} | " + " | ".join(cells) + " |")
     targets = results.get("targets") or []
     if targets:

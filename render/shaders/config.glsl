@@ -38,6 +38,9 @@
 #ifndef VARIANT_FAR
 #define VARIANT_FAR 0         // with VARIANT_AA: footprints wider than a cell read the far-view pyramid
 #endif
+#ifndef VARIANT_EMPTY
+#define VARIANT_EMPTY 0       // the empty pass: only fragments whose rays meet no element (render/renderer.py)
+#endif
 #ifndef VARIANT_SHADOWS
 #define VARIANT_SHADOWS 1     // trace the visible point towards the light (section 5.6)
 #endif

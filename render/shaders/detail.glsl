@@ -815,6 +815,54 @@ DetailHit detail_sample(SurfaceFrame sf) {
     return shade_point(sf, view.pos, view.info, lit);
 }
 
+#if VARIANT_EMPTY
+// The empty pass (render/renderer.py): drawn before the surface program, it shades a fragment whose view
+// ray meets the base plane through cells without elements (or cells it stays above), and whose light ray,
+// where one is traced, ends the same way, as point sampling and --aa shade it there (the base, lit or
+// shadowed as that light ray decides: the same steps and numbers); every other fragment is discarded and
+// left to the surface program, which the depth test then skips where this pass wrote. On llvmpipe a
+// fragment pays for all of its program's code whatever it needs (a SIMD machine that masks branches), and
+// a depth test failing over a whole block of fragments is the one thing that skips it: the many pixels of
+// plain base between features cost this small program instead of the full one.
+DetailHit detail_empty(SurfaceFrame sf) {
+    DetailHit hit;
+    hit.discard_fragment = true;
+    // the view ray: as --aa's walk and point sampling's trace take an empty cell's base plane
+    Walk w = walk_begin(sf.uv, u_h_top, sf.dir, sf.kappa_dir);
+    bool found = false;
+    vec3 pos = vec3(0.0);
+    for (int it = 0; it < CONFIG_MAX_STEPS; ++it) {
+        CellRay cr = walk_cell(w);
+        if (cr.left || walk_below(cr)) break;
+        vec4 c = cr.inside ? grid_cell(w.cell) : vec4(0.0);
+        if (walk_reaches(cr, c)) {
+            if (c.g >= 0.5) break;
+            vec2 b = height_range(cr.r, false);
+            if (b.x < cr.t_out && b.y > cr.t_in) {
+                float tb = max(b.x, cr.t_in);
+                pos = vec3(sf.uv + tb * sf.dir.xy, cr.r.hA + cr.r.hB * tb);
+                found = true;
+                break;
+            }
+        }
+        if (!cr.inside) break;
+        walk_next(w, cr);
+    }
+    if (!found) return hit;
+    vec4 base = vec4(0.0, 0.0, 1.0, -1.0);
+    float lit;
+    if (!shadow_known(sf, pos, base, lit)) {
+        // the light ray: its trace's walk, to its end or to the first cell it would evaluate
+        Tracer t = tracer_begin(shadow_start(sf, pos), u_h_top, -sf.lt, sf.kappa_l);
+        CellRay cr;
+        vec4 c;
+        if (tracer_walk(t, cr, c)) return hit;
+        lit = shadow_verdict(t.tr, pos, base);
+    }
+    return shade_point(sf, pos, base, lit);
+}
+#endif
+
 #if VARIANT_AA
 #include "detail_aa.glsl"
 #endif
@@ -824,7 +872,9 @@ DetailHit detail_sample(SurfaceFrame sf) {
 DetailHit detail_shade(vec2 uv, vec3 p, vec3 t, vec3 b, vec3 n, vec3 view, vec3 l, vec2 uv_scale,
                        vec2 curvature, vec4 duv) {
     SurfaceFrame sf = surface_frame(uv, p, t, b, n, view, l, uv_scale, curvature);
-#if VARIANT_AA
+#if VARIANT_EMPTY
+    return detail_empty(sf);
+#elif VARIANT_AA
     return detail_aa(sf, duv);
 #else
     return detail_sample(sf);

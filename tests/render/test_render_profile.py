@@ -72,10 +72,13 @@ def test_bench_profile_writes_the_table(tmp_path, monkeypatch):
     assert data["gl_renderer"] and data["stages"] == [s[0] for s in STAGES]
     (row,) = data["rows"]
     assert row["scene"] == "bricks" and row["view"] == "middle"
-    assert set(data["stages"]) | {"--aa", "--aa, no shadows"} == set(row["ms"])
+    assert set(data["stages"]) | {"point sampling", "--aa", "--aa, no shadows"} == set(row["ms"])
     assert all(v > 0 for v in row["ms"].values())
     targets = {t["target"]: t for t in data["targets"]}
-    assert targets["--aa ≤ 2× point sampling"]["met"] == (row["ms"]["--aa"] <= 2 * row["ms"]["+ AOVs"])
+    # the targets judge point sampling as render draws it (after the empty pass where the grid calls for it)
+    assert targets["--aa ≤ 2× point sampling"]["met"] == (targets["--aa ≤ 2× point sampling"]["ratio"] <= 2.0)
+    ratios = [a / b for a, b in zip(row["ms_rounds"]["--aa"], row["ms_rounds"]["point sampling"], strict=True)]
+    assert targets["--aa ≤ 2× point sampling"]["ratio"] == round(float(np.median(ratios)), 4)
     assert targets["point sampling ≤ relief 1024²"]["met"] is None  # --tiny times no relief mapping
     md = (out / "profile.md").read_text()
     assert data["gl_renderer"] in md and "| bricks | middle |" in md
@@ -83,6 +86,11 @@ def test_bench_profile_writes_the_table(tmp_path, monkeypatch):
     assert row["aa_far"] in (0, 1)
     table_row = md.split("| bricks | middle |")[1].split("\n")[0]
     assert ("†" in table_row) == bool(row["aa_far"])
+    # the bricks' grid is 40% empty cells: point sampling draws no empty pass, --aa does (‡) unless it
+    # draws the pyramid's variant (†, as at this size), the stages never
+    assert row["marks"]["point sampling"] == ""
+    assert row["marks"]["--aa"] == (" †" if row["aa_far"] else " ‡")
+    assert table_row.count("‡") == (0 if row["aa_far"] else 2)  # --aa with and without shadows
 
 
 def test_methods_are_timed_in_rounds(ctx):
