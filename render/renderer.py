@@ -379,14 +379,14 @@ class Renderer(ProgramOwner):
 
     def _empty_defines(self, near: bool) -> dict[str, int] | None:
         """The defines of the empty pass before the variant drawn for ``near`` (None: no empty pass):
-        point sampling's, with the detail, outside bench --profile's stages and the far-view pyramid's
-        variant (whose pixels blend the pyramid in)."""
+        with the detail, where the grid has enough empty cells, outside bench --profile's stages (before
+        the far-view pyramid's variant it shades only where the pyramid's weight is 0)."""
         defines = self._near_defines if near and self._near_defines is not None else self.defines
         wanted = self.options.empty_pass
         if wanted is None and self.detail is not None:
             share = float((self.detail.grid[..., 1] < 0.5).mean())
             wanted = share >= EMPTY_PASS_MIN_SHARE["aa" if self.options.aa else "point"]
-        if not wanted or self.detail is None or defines.get("VARIANT_FAR") or defines.get("CONFIG_PROFILE_STAGE"):
+        if not wanted or self.detail is None or defines.get("CONFIG_PROFILE_STAGE"):
             return None
         return {**defines, "VARIANT_AA": 0, "VARIANT_EMPTY": 1}
 

@@ -815,6 +815,11 @@ DetailHit detail_sample(SurfaceFrame sf) {
     return shade_point(sf, view.pos, view.info, lit);
 }
 
+// the far-view pyramid (detail_aa.glsl's far views; far_weight for the empty pass too)
+#if VARIANT_FAR
+#include "detail_filtered.glsl"
+#endif
+
 #if VARIANT_EMPTY
 // The empty pass (render/renderer.py): drawn before the surface program, it shades a fragment whose view
 // ray meets the base plane through cells without elements (or cells it stays above), and whose light ray,
@@ -823,10 +828,14 @@ DetailHit detail_sample(SurfaceFrame sf) {
 // left to the surface program, which the depth test then skips where this pass wrote. On llvmpipe a
 // fragment pays for all of its program's code whatever it needs (a SIMD machine that masks branches), and
 // a depth test failing over a whole block of fragments is the one thing that skips it: the many pixels of
-// plain base between features cost this small program instead of the full one.
-DetailHit detail_empty(SurfaceFrame sf) {
+// plain base between features cost this small program instead of the full one. Before --aa's far-view
+// pyramid variant, only where the pyramid's weight is 0 (there that variant's pixels are the exact walk's).
+DetailHit detail_empty(SurfaceFrame sf, vec4 duv) {
     DetailHit hit;
     hit.discard_fragment = true;
+#if VARIANT_FAR
+    if (far_weight(duv) > 0.0) return hit;
+#endif
     // the view ray: as --aa's walk and point sampling's trace take an empty cell's base plane
     Walk w = walk_begin(sf.uv, u_h_top, sf.dir, sf.kappa_dir);
     bool found = false;
@@ -873,7 +882,7 @@ DetailHit detail_shade(vec2 uv, vec3 p, vec3 t, vec3 b, vec3 n, vec3 view, vec3 
                        vec2 curvature, vec4 duv) {
     SurfaceFrame sf = surface_frame(uv, p, t, b, n, view, l, uv_scale, curvature);
 #if VARIANT_EMPTY
-    return detail_empty(sf);
+    return detail_empty(sf, duv);
 #elif VARIANT_AA
     return detail_aa(sf, duv);
 #else

@@ -12,9 +12,7 @@
 // footprint size (detail_filtered.glsl); pixels whose footprint is all pyramid skip the walk.
 // Included by detail.glsl when VARIANT_AA.
 
-#if VARIANT_FAR
-#include "detail_filtered.glsl"
-#endif
+// (VARIANT_FAR: detail_filtered.glsl, included by detail.glsl before this file)
 
 uniform vec2 u_aa_offsets[CONFIG_AA_SAMPLES];  // sub-pixel sample offsets in pixels, in (-0.5, 0.5)^2
 

@@ -38,9 +38,7 @@ def test_the_empty_pass_changes_no_pixel(ctx, name, view):
         for empty in (False, True):
             r = Renderer(sc.mesh, SIZE, detail, RenderOptions(**opts, empty_pass=empty), ctx=ctx)
             frames.append(r.render(cam, LIGHT))
-            drawn = r._empty_variant(r._near) is not None
-            # (--aa from afar draws the far-view pyramid's variant, which has no empty pass)
-            assert drawn == empty or (opts.get("aa") and not drawn and not r._near)
+            assert (r._empty_variant(r._near) is not None) == empty
             r.release()
         for attr in ("color", "hit", "normal", "tnormal"):
             a, b = (getattr(f, attr) for f in frames)
@@ -88,9 +86,10 @@ def test_the_empty_pass_follows_the_grid_and_the_variant(ctx):
         r = Renderer(sc.mesh, SIZE, sc.detail(), RenderOptions(**opts), ctx=ctx)
         assert (r._empty_variant(True) is not None) == expected, (sc.name, opts)
         r.release()
-    # the far-view pyramid's variant blends it in where footprints are wide: no empty pass before it
+    # before the far-view pyramid's variant too (shading only where the pyramid's weight is 0)
     r = Renderer(sphere.mesh, SIZE, sphere.detail(), RenderOptions(aa=True, empty_pass=True), ctx=ctx)
-    assert r.defines.get("VARIANT_FAR") and r._empty_variant(False) is None and r._empty_variant(True) is not None
+    assert r.defines.get("VARIANT_FAR") and r._empty_defines(False)["VARIANT_FAR"] == 1
+    assert r._empty_defines(True).get("VARIANT_FAR", 0) == 0
     r.release()
     r = Renderer(sphere.mesh, SIZE, None, RenderOptions(empty_pass=True), ctx=ctx)
     assert r._empty_variant(False) is None
