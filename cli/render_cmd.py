@@ -161,7 +161,8 @@ def render(
     table = Table(show_header=False, box=None, pad_edge=False)
     table.add_row("mesh", f"{model} · {len(mesh.faces)} triangles · UVs {uv_text}")
     table.add_row("detail", detail_text)
-    table.add_row("variant", " ".join(f"{k}={v}" for k, v in defines.items()))
+    empty = " · after the empty pass" if renderer.empty_pass_drawn else ""  # (the plain base shaded first)
+    table.add_row("variant", " ".join(f"{k}={v}" for k, v in defines.items()) + empty)
     table.add_row("image", f"{width}×{height} · view {view_t[0]:g},{view_t[1]:g},{view_t[2]:g} · "
                   f"light {light_t[0]:g},{light_t[1]:g}")
     sampling = f"--aa, {aa_samples} supersamples where CSG is needed" if aa else f"{passes} spp"
@@ -194,6 +195,7 @@ def render(
         "fov": fov,
         "light": list(light_t),
         "aa": aa,
+        "empty_pass": renderer.empty_pass_drawn,
         "samples": aa_samples if aa else passes,
         "seconds": seconds,  # from the command's start to the written image, and its parts
         "timed": timing is not None,

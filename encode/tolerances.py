@@ -141,8 +141,8 @@ DEFAULT_AA_SAMPLES = 4
 DEFAULT_COVERAGE_SAMPLES = 4
 #: the empty pass (render/renderer.py, RenderOptions.empty_pass): drawn where at least this share of the
 #: grid's cells holds no element, point sampling / --aa. Measured on llvmpipe (A/B in one process, 128²,
-#: four views): the bricks (0.40 of their cells empty) point sampling 0.98-1.08x, --aa 0.90-0.95x; scenes
-#: of 0.62-0.89 empty cells point sampling 0.34-1.05x, --aa 0.55-1.0x
+#: four views): the bricks (0.40 of their cells empty) point sampling 0.98-1.08x, --aa 0.90-0.97x; scenes
+#: of 0.62-0.89 empty cells point sampling 0.34-1.05x, --aa 0.46-1.0x
 EMPTY_PASS_MIN_SHARE = {"point": 0.5, "aa": 0.25}
 #: samples per pixel of the converged reference that comparisons and the bench measure against
 REFERENCE_SAMPLES = 64

@@ -58,6 +58,14 @@ def gl_renderer(ctx: moderngl.Context) -> str:
     return str(ctx.info.get("GL_RENDERER", "unknown"))
 
 
+def masks_branches(ctx: moderngl.Context) -> bool:
+    """Whether the GL runs fragment programs on a CPU's SIMD units (llvmpipe, softpipe, SwiftShader), which
+    run every instruction of a program for each group of fragments, taken branch or not: there the renderer's
+    empty pass pays (``RenderOptions.empty_pass``). A GPU takes branches; unmeasured there, it is left off."""
+    name = gl_renderer(ctx).lower()
+    return any(soft in name for soft in ("llvmpipe", "softpipe", "swiftshader"))
+
+
 _PARKING: dict[int, moderngl.Framebuffer] = {}
 
 

@@ -32,7 +32,7 @@ from path_detail.encode.tolerances import (
 )
 
 from .camera import Camera, direction
-from .context import get_context, gl_renderer, parking_framebuffer
+from .context import get_context, gl_renderer, masks_branches, parking_framebuffer
 from .detail import Detail, variant_defines
 from .mesh import VERTEX_ATTRIBUTES, VERTEX_FORMAT, Material, MeshData
 from .program import build_program
@@ -262,7 +262,8 @@ class RenderOptions:
     profile_stage: int = 0  # bench --profile: stop after a stage (config.glsl CONFIG_PROFILE_STAGE)
     data_buffers: bool = True  # the grid (and for point sampling the data) as storage buffers (CONFIG_DATA_BUFFER)
     # the empty pass (draw): the fragments whose rays meet no element shaded by a small program first, where
-    # the grid has enough empty cells (None: encode.tolerances.EMPTY_PASS_MIN_SHARE; True/False: always/never)
+    # the grid has enough empty cells on a GL that masks branches (None: encode.tolerances.EMPTY_PASS_MIN_SHARE
+    # and context.masks_branches; True/False: always/never)
     empty_pass: bool | None = None
     background: tuple[float, float, float] = (0.02, 0.02, 0.025)
     light_color: tuple[float, float, float] = (1.0, 1.0, 1.0)
@@ -385,7 +386,7 @@ class Renderer(ProgramOwner):
         wanted = self.options.empty_pass
         if wanted is None and self.detail is not None:
             share = float((self.detail.grid[..., 1] < 0.5).mean())
-            wanted = share >= EMPTY_PASS_MIN_SHARE["aa" if self.options.aa else "point"]
+            wanted = masks_branches(self.ctx) and share >= EMPTY_PASS_MIN_SHARE["aa" if self.options.aa else "point"]
         if not wanted or self.detail is None or defines.get("CONFIG_PROFILE_STAGE"):
             return None
         return {**defines, "VARIANT_AA": 0, "VARIANT_EMPTY": 1}

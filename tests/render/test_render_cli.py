@@ -41,6 +41,7 @@ def test_render_png_exr_aovs_and_report(tmp_path):
         assert key in report
     assert report["width"] == 40 and report["height"] == 32 and report["frames"] == 3
     assert report["defines"]["HAS_DETAIL"] == 0
+    assert report["empty_pass"] is False  # no detail: nothing to skip
     depth, names = read_image(tmp_path / "plane.depth.exr")
     assert sorted(names) == ["A", "Z", "h"] and depth.shape == (32, 40, 3)  # EXR sorts channels
     h = depth[..., names.index("h")]
@@ -90,6 +91,8 @@ def test_sidecar_detail_for_every_sample(tmp_path, monkeypatch):
         report = json.loads(rep.read_text())
         assert report["defines"]["HAS_DETAIL"] == 1
         assert report["encoded_from"].endswith(f"{model}.paths.json")
+        # the plain base is shaded first where the grid is mostly empty cells (not the plane's bricks)
+        assert report["empty_pass"] is (model != "plane") and ("empty pass" in res.output) is (model != "plane")
     assert list((tmp_path / "cache").glob("*.exr"))  # encoded once, cached
 
 

@@ -77,7 +77,11 @@ def test_the_empty_pass_shades_the_plain_base_and_leaves_the_features():
 
 def test_the_empty_pass_follows_the_grid_and_the_variant(ctx):
     """None: drawn where enough of the grid is empty (the bricks' 40% are too few for point sampling but not
-    for --aa); never for bench --profile's stage variants, nor without detail."""
+    for --aa) on a GL that masks branches (llvmpipe, where these tests run); never for bench --profile's
+    stage variants, nor without detail."""
+    from path_detail.render.context import masks_branches
+
+    assert masks_branches(ctx)
     bricks = load_bench_scene(SAMPLES / "bricks.paths.json")
     sphere = load_bench_scene(SAMPLES / "sphere.obj")
     cases = [(bricks, {}, False), (bricks, {"aa": True}, True), (sphere, {}, True),

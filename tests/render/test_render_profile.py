@@ -86,11 +86,11 @@ def test_bench_profile_writes_the_table(tmp_path, monkeypatch):
     assert row["aa_far"] in (0, 1)
     table_row = md.split("| bricks | middle |")[1].split("\n")[0]
     assert ("†" in table_row) == bool(row["aa_far"])
-    # the bricks' grid is 40% empty cells: point sampling draws no empty pass, --aa does (‡) unless it
-    # draws the pyramid's variant (†, as at this size), the stages never
+    # the bricks' grid is 40% empty cells: point sampling draws no empty pass, --aa does (‡), before the
+    # pyramid's variant too (†), the stages never
     assert row["marks"]["point sampling"] == ""
-    assert row["marks"]["--aa"] == (" †" if row["aa_far"] else " ‡")
-    assert table_row.count("‡") == (0 if row["aa_far"] else 2)  # --aa with and without shadows
+    assert row["marks"]["--aa"] == (" † ‡" if row["aa_far"] else " ‡")
+    assert table_row.count("‡") == 2  # --aa with and without shadows
 
 
 def test_methods_are_timed_in_rounds(ctx):
