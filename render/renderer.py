@@ -35,6 +35,7 @@ from .camera import Camera, direction
 from .context import get_context, gl_renderer, masks_branches, parking_framebuffer
 from .detail import Detail, variant_defines
 from .mesh import VERTEX_ATTRIBUTES, VERTEX_FORMAT, Material, MeshData
+from .outline import edge_quads, mesh_edges, outline_edges, section_quads
 from .program import build_program
 
 _COMPONENTS = dict(zip(VERTEX_ATTRIBUTES, (int(f[0]) for f in VERTEX_FORMAT.split()), strict=True))
@@ -453,7 +454,20 @@ class Renderer(ProgramOwner):
         centre_uv = self.ctx.texture((w, h), 2, dtype="f4")
         centre_depth = self.ctx.depth_renderbuffer((w, h))
         self.centre_fbo = self.ctx.framebuffer(color_attachments=[centre_uv], depth_attachment=centre_depth)
-        self.fbo = self.ctx.framebuffer(color_attachments=self._targets)
+        # the resolve runs only where the view's outline edges are (render/outline.py): marked in a depth
+        # buffer that it is tested against; elsewhere the shaded pixels are copied
+        marks = self.ctx.depth_renderbuffer((w, h))
+        self.fbo = self.ctx.framebuffer(color_attachments=self._targets, depth_attachment=marks)
+        self._mark_fbo = self.ctx.framebuffer(depth_attachment=marks)
+        self._copies = [(self.ctx.framebuffer(color_attachments=[src]), self.ctx.framebuffer(color_attachments=[dst]))
+                        for src, dst in zip(shaded, self._targets, strict=True)]
+        self._edges = mesh_edges(self.mesh.faces)
+        self._outline = build_program(self.ctx, "outline.glsl", "outline.glsl")
+        # (every edge, and two sections a face, at most)
+        self._mark_vbo = self.ctx.buffer(reserve=(len(self._edges.pairs) + 2 * len(self.mesh.faces) + 1) * 6 * 2 * 4,
+                                         dynamic=True)
+        self._mark_vao = self.ctx.vertex_array(self._outline, [(self._mark_vbo, "2f", "in_ndc")])
+        self._mark_vertices = 0
         self._coverage = build_program(self.ctx, "coverage.glsl", "coverage.glsl")
         self._coverage_vao = mesh_vertex_array(self.ctx, self._coverage, self.mesh, (self._vbo, self._ibo))[0]
         self._resolve = build_program(self.ctx, "resolve.glsl", "resolve.glsl",
@@ -467,7 +481,8 @@ class Renderer(ProgramOwner):
         set_uniform(self._resolve, "u_background", tuple(float(x) for x in self.options.background))
         self._extra = [*shaded, sample_depth, sample_uv, centre_uv, centre_depth, self.shaded_fbo,
                        self.coverage_fbo, self.centre_fbo, self._coverage_vao, self._coverage,
-                       self._resolve_vao, self._resolve]
+                       self._resolve_vao, self._resolve, *(f for pair in self._copies for f in pair),
+                       self._mark_fbo, marks, self._mark_vao, self._mark_vbo, self._outline]
 
     # -- uniforms ----------------------------------------------------------------------------------
 
@@ -494,6 +509,12 @@ class Renderer(ProgramOwner):
             self._coverage["u_view_projection"].write(np.asarray(vp, dtype=np.float32).T.copy().tobytes())
             self._resolve["u_near_far"].value = (float(camera.near), float(camera.far))
             self._resolve_box = screen_box(self.mesh.positions, vp, self.size)
+            edges = outline_edges(self.mesh.positions, self.mesh.faces, self._edges, camera.eye)
+            quads = np.concatenate([edge_quads(self.mesh.positions, edges, vp, self.size),
+                                    section_quads(self.mesh.positions, self.mesh.faces, vp, self.size)])
+            self._mark_vertices = len(quads)
+            if len(quads):
+                self._mark_vbo.write(quads.tobytes())
 
     def _upload(self, program: moderngl.Program, vp: np.ndarray, camera: Camera, light: tuple[float, float]) -> None:
         """The view, light, base material and detail uniforms of one of the surface programs."""
@@ -533,16 +554,28 @@ class Renderer(ProgramOwner):
                 target.use()
                 target.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
                 self._coverage_vao.render(moderngl.TRIANGLES)
-            # the resolve runs only over the mesh's box on screen: what lies outside is left cleared (no
-            # coverage), which read_frame turns into the background as the resolve would
+            # the outline's pixels marked (depth 0.9995 on 0), the shaded pixels copied, then the resolve
+            # over the marks alone (depth 0.5 < 0.9995; whole blocks that fail the test are skipped) and
+            # over the mesh's box on screen: a pixel no outline edge crosses keeps its own colour and AOVs,
+            # as the resolve would give it, and one with no coverage stays cleared, which read_frame turns
+            # into the background as the resolve would
+            self._mark_fbo.use()
+            self._mark_fbo.clear(depth=0.0)
+            self.ctx.depth_func = "1"
+            if self._mark_vertices:
+                self._mark_vao.render(moderngl.TRIANGLES, vertices=self._mark_vertices)
+            self.ctx.depth_func = "<"
+            for src, dst in self._copies:
+                self.ctx.copy_framebuffer(dst, src)
             self.fbo.use()
-            self.fbo.clear(0.0, 0.0, 0.0, 0.0)
-            self.ctx.disable(moderngl.DEPTH_TEST)
+            self.fbo.depth_mask = False
             for k, tex in enumerate(self._resolve_inputs):
                 tex.use(location=k)
             self.ctx.scissor = self._resolve_box
             self._resolve_vao.render(moderngl.TRIANGLES, vertices=3)
             self.ctx.scissor = None
+            self.fbo.depth_mask = True
+            self.ctx.disable(moderngl.DEPTH_TEST)
 
     def read(self) -> Frame:
         return read_frame(self.fbo, self.size, self.options.background)
