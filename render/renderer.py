@@ -463,9 +463,7 @@ class Renderer(ProgramOwner):
                         for src, dst in zip(shaded, self._targets, strict=True)]
         self._edges = mesh_edges(self.mesh.faces)
         self._outline = build_program(self.ctx, "outline.glsl", "outline.glsl")
-        # (every edge, and two sections a face, at most)
-        self._mark_vbo = self.ctx.buffer(reserve=(len(self._edges.pairs) + 2 * len(self.mesh.faces) + 1) * 6 * 2 * 4,
-                                         dynamic=True)
+        self._mark_vbo = self.ctx.buffer(reserve=4096 * 6 * 2 * 4, dynamic=True)  # (grown when a view needs it)
         self._mark_vao = self.ctx.vertex_array(self._outline, [(self._mark_vbo, "2f", "in_ndc")])
         self._mark_vertices = 0
         self._coverage = build_program(self.ctx, "coverage.glsl", "coverage.glsl")
@@ -514,6 +512,8 @@ class Renderer(ProgramOwner):
                                     section_quads(self.mesh.positions, self.mesh.faces, vp, self.size)])
             self._mark_vertices = len(quads)
             if len(quads):
+                if quads.nbytes > self._mark_vbo.size:
+                    self._mark_vbo.orphan(2 * quads.nbytes)
                 self._mark_vbo.write(quads.tobytes())
 
     def _upload(self, program: moderngl.Program, vp: np.ndarray, camera: Camera, light: tuple[float, float]) -> None:
@@ -559,7 +559,12 @@ class Renderer(ProgramOwner):
             # over the mesh's box on screen: a pixel no outline edge crosses keeps its own colour and AOVs,
             # as the resolve would give it, and one with no coverage stays cleared, which read_frame turns
             # into the background as the resolve would
+            self.fbo.use()
+            self.fbo.clear(0.0, 0.0, 0.0, 0.0)
+            # the marks, the copies and the resolve within the box alone (moderngl keeps a scissor box per
+            # framebuffer, applied when it is bound)
             self._mark_fbo.use()
+            self.ctx.scissor = self._resolve_box
             self._mark_fbo.clear(depth=0.0)
             self.ctx.depth_func = "1"
             if self._mark_vertices:
@@ -567,11 +572,12 @@ class Renderer(ProgramOwner):
             self.ctx.depth_func = "<"
             for src, dst in self._copies:
                 self.ctx.copy_framebuffer(dst, src)
+            self.ctx.scissor = None
             self.fbo.use()
+            self.ctx.scissor = self._resolve_box
             self.fbo.depth_mask = False
             for k, tex in enumerate(self._resolve_inputs):
                 tex.use(location=k)
-            self.ctx.scissor = self._resolve_box
             self._resolve_vao.render(moderngl.TRIANGLES, vertices=3)
             self.ctx.scissor = None
             self.fbo.depth_mask = True

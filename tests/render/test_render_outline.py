@@ -139,3 +139,16 @@ def test_a_camera_plane_cutting_the_mesh_is_an_outline_too(ctx):
     assert partial.sum() > 20
     for name in ("color", "hit", "normal", "tnormal"):
         np.testing.assert_array_equal(getattr(marked, name), getattr(full, name), err_msg=name)
+
+
+def test_the_marks_buffer_grows_with_the_view(ctx):
+    """A view with more outline quads than the marks' buffer holds grows it: the same frame."""
+    mesh = load_mesh(SAMPLES / "sphere.obj")
+    cam = orbit_camera(mesh.centre, mesh.radius, (30.0, 35.0, 3.0), 35.0, (48, 48))
+    r = Renderer(mesh, (48, 48), None, RenderOptions(aa=True), ctx=ctx)
+    first = r.render(cam, LIGHT)
+    r._mark_vbo.orphan(48)  # room for one quad's first vertex pair
+    again = r.render(cam, LIGHT)
+    assert r._mark_vbo.size >= 6 * 8 * (r._mark_vertices // 6)
+    r.release()
+    np.testing.assert_array_equal(first.color, again.color)
