@@ -5,7 +5,8 @@ UV chart. A pixel that no outline edge crosses keeps its own colour and AOVs: al
 centre lie on one surface, in one chart. The outline edges, per view: the mesh's boundary edges in
 index space — open borders, and the UV seams, where a vertex is split because its UV (or normal) differs
 between faces — and its silhouette edges, between a face turned towards the eye and one turned away.
-So are the lines where the camera's near and far planes cut the mesh (:func:`section_quads`). The renderer
+So are the lines where the camera's near and far planes cut the mesh (:func:`section_quads`). (Not the
+line where a mesh passes through itself: it lies on no edge.) The renderer
 marks the pixels within :data:`MARK_RADIUS` of them in a depth buffer (a screen-space quad per edge or
 section) and runs the resolve only there: on llvmpipe a depth test that fails for a
 whole block of fragments skips its program, and the other pixels are copied.
