@@ -359,6 +359,9 @@ class Renderer(ProgramOwner):
         self._near_key = b""  # ... and its view-projection matrix
         self._programs: dict[bool, tuple[moderngl.Program, moderngl.VertexArray]] = {}
         self._empty_programs: dict[bool, tuple[moderngl.Program, moderngl.VertexArray]] = {}
+        # the empty pass's rule (None options): decided once, not per frame
+        self._empty_wanted = detail is not None and masks_branches(self.ctx) and (
+            float((detail.grid[..., 1] < 0.5).mean()) >= EMPTY_PASS_MIN_SHARE["aa" if self.options.aa else "point"])
         self._vbo, self._ibo = mesh_buffers(self.ctx, mesh)
         self._make_framebuffers(size)
         self._textures: list[moderngl.Texture | moderngl.Buffer] = []
@@ -386,8 +389,7 @@ class Renderer(ProgramOwner):
         defines = self._near_defines if near and self._near_defines is not None else self.defines
         wanted = self.options.empty_pass
         if wanted is None and self.detail is not None:
-            share = float((self.detail.grid[..., 1] < 0.5).mean())
-            wanted = masks_branches(self.ctx) and share >= EMPTY_PASS_MIN_SHARE["aa" if self.options.aa else "point"]
+            wanted = self._empty_wanted
         if not wanted or self.detail is None or defines.get("CONFIG_PROFILE_STAGE"):
             return None
         return {**defines, "VARIANT_AA": 0, "VARIANT_EMPTY": 1}

@@ -76,8 +76,7 @@ def test_section_quads_follow_where_the_far_plane_cuts_the_mesh():
 def _frames(ctx, mesh, view, size=(48, 48), camera=None):
     """The frame, and the same with the resolve run over every pixel (a mark over the whole window)."""
     cam = camera or orbit_camera(mesh.centre, mesh.radius, view, 35.0, size)
-    detail = None
-    r = Renderer(mesh, size, detail, RenderOptions(aa=True), ctx=ctx)
+    r = Renderer(mesh, size, None, RenderOptions(aa=True), ctx=ctx)
     marked = r.render(cam, LIGHT)
     outline_pixels = r._mark_vertices
     scene = r.set_scene
