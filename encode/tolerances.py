@@ -112,14 +112,21 @@ REL_NONE, REL_CORNER, REL_TJUNCTION, REL_CAP = 0, 1, 2, 3
 SIDE_NONE, SIDE_LEFT, SIDE_RIGHT, SIDE_BOTH = 0, 1, 2, 3
 
 #: --aa's far views (docs/geometry.md "Far views"): the footprint, its longer side in grid cells, where the
-#: far-view pyramid starts to be blended in; the renderer leaves the pyramid's code out of a frame whose
+#: footprint's statistics start to be blended in; the renderer leaves their code out of a frame whose
 #: footprints all stay below it (``render.renderer.footprint_cells_bound``)
-FAR_BLEND_START = 1.5
+FAR_BLEND_START = 1.2
+#: ... and from where they alone shade (the exact walk skipped); on a GL that masks branches the renderer
+#: draws those fragments first with a program of the far colour alone (the far pass) where some footprint
+#: of the view can reach it
+FAR_BLEND_FULL = 2.0
+#: ... where at least this share of the mesh's area on screen is estimated to reach FAR_BLEND_FULL
+#: (``render.renderer.footprint_cells_share``; below it the pass's own draw costs more than it skips)
+FAR_PASS_MIN_SHARE = 0.5
 
 #: every name above the shader sees, as ``const int NAME = value;`` (``const float`` for a float) in
 #: ``generated_constants.glsl``
 SHADER_CONSTANTS = (
-    "REF_LIMIT", "PERTURBATION_LIMIT", "FAR_BLEND_START",
+    "REF_LIMIT", "PERTURBATION_LIMIT", "FAR_BLEND_START", "FAR_BLEND_FULL",
     "CELL_ISOLATED", "CELL_MULTI", "CELL_SPECIAL", "CELL_CROSSING", "CELL_QUAD",
     "EL_QUAD", "EL_CAP", "EL_Q1_SHIFT", "EL_Q2_SHIFT", "EL_PERT_SHIFT",
     "REL_MASK", "REL_KIND_SHIFT", "REL_END_SHIFT",

@@ -188,11 +188,12 @@ class Detail:
 def variant_defines(
     detail: Detail | None, *, shadows: bool = True, curved: bool = False, aa: bool = False,
     generic: bool = False, aa_samples: int = DEFAULT_AA_SAMPLES, aovs: bool = True, profile_stage: int = 0,
-    far: bool = True,
+    far: bool = True, far_stats: int = 0,
 ) -> dict[str, int]:
     """The ``#define``s of the shader variant: only what the scene and the options call for, or with
     ``generic`` every data flag on (sizes at least the generic defaults). ``far``: with ``aa``, read the
-    far-view pyramid where the detail has one (:meth:`Detail.ensure_far` builds it)."""
+    far-view pyramid where the detail has one (:meth:`Detail.ensure_far` builds it). ``far_stats``: the
+    tests' hook ``CONFIG_FAR_STATS`` (``shaders/config.glsl``), with the pyramid's variant."""
     defines: dict[str, int] = {"HAS_DETAIL": int(detail is not None)}
     if detail is not None:
         max_hits = max(2, int(detail.number("max_hits", detail.scene_texel[2])))
@@ -227,6 +228,8 @@ def variant_defines(
         defines["VARIANT_FAR"] = 1
     if profile_stage:
         defines["CONFIG_PROFILE_STAGE"] = int(profile_stage)
+    if far_stats and defines.get("VARIANT_FAR"):
+        defines["CONFIG_FAR_STATS"] = int(far_stats)
     if aa and detail is not None:
         defines["CONFIG_AA_SAMPLES"] = int(aa_samples)
     return defines

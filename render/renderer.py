@@ -28,7 +28,9 @@ from path_detail.encode.tolerances import (
     DEFAULT_AA_SAMPLES,
     DEFAULT_COVERAGE_SAMPLES,
     EMPTY_PASS_MIN_SHARE,
+    FAR_BLEND_FULL,
     FAR_BLEND_START,
+    FAR_PASS_MIN_SHARE,
 )
 
 from .camera import Camera, direction
@@ -183,6 +185,40 @@ def footprint_cells_bound(positions: np.ndarray, faces: np.ndarray, uvs: np.ndar
     return _bound_over(polys[seen], s[seen, 0], q[seen, 0], gx[seen], gy[seen], g, pad)
 
 
+def footprint_cells_share(positions: np.ndarray, faces: np.ndarray, uvs: np.ndarray,
+                          view_projection: np.ndarray, size: tuple[int, int], cells: tuple[int, int],
+                          threshold: float) -> float:
+    """An estimate of the share of the mesh's area on screen (its triangles in front of the camera, both
+    sides, unclipped) whose footprint (as :func:`footprint_cells_bound` measures it) reaches ``threshold``
+    cells, each triangle judged by its footprint at its centroid on screen: what the far pass can take over
+    (``Renderer``'s choice to draw it; not a bound)."""
+    w_px, h_px = size
+    g = np.asarray(cells, dtype=np.float64)
+    tri = clip_coordinates(positions, view_projection)[faces]
+    w = tri[..., 3]
+    x, y = tri[..., 0], tri[..., 1]
+    keep = ~(((x > w).all(1) | (x < -w).all(1) | (y > w).all(1) | (y < -w).all(1)) | (w <= 1e-9).any(1))
+    tri, w, f_uv = tri[keep], w[keep], uvs[faces][keep].astype(np.float64)
+    if not len(tri):
+        return 0.0
+    s = np.stack([(tri[..., 0] / w + 1.0) * 0.5 * w_px, (tri[..., 1] / w + 1.0) * 0.5 * h_px], -1)
+    q = np.concatenate([f_uv / w[..., None], 1.0 / w[..., None]], -1)
+    e1, e2 = s[:, 1] - s[:, 0], s[:, 2] - s[:, 0]
+    det = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
+    ok = det != 0.0
+    if not ok.any():
+        return 0.0
+    q, e1, e2, det = q[ok], e1[ok], e2[ok], det[ok]
+    dq1, dq2 = q[:, 1] - q[:, 0], q[:, 2] - q[:, 0]
+    gx = (dq1 * e2[:, 1:2] - dq2 * e1[:, 1:2]) / det[:, None]
+    gy = (dq2 * e1[:, 0:1] - dq1 * e2[:, 0:1]) / det[:, None]
+    qc = q.mean(1)
+    foot = np.maximum(*(np.linalg.norm((d[:, :2] * qc[:, 2:3] - qc[:, :2] * d[:, 2:3]) * g, axis=1)
+                        for d in (gx, gy))) / qc[:, 2] ** 2
+    area = 0.5 * np.abs(det)
+    return float(area[foot >= threshold].sum() / area.sum())
+
+
 def _bound_over(polys: np.ndarray, s0: np.ndarray, q0: np.ndarray, gx: np.ndarray, gy: np.ndarray,
                 g: np.ndarray, pad: float) -> float:
     """footprint_cells_bound's bound over polygons (F, V, 2) on which q = q0 + (s - s0) . (gx, gy)."""
@@ -261,11 +297,16 @@ class RenderOptions:
     msaa: int | None = None  # multisampled coverage, samples per pixel (0: off; None: 4 with aa, else off)
     aovs: bool = True  # draw the hit, normal and texture-normal buffers (False: the colour alone, faster)
     profile_stage: int = 0  # bench --profile: stop after a stage (config.glsl CONFIG_PROFILE_STAGE)
+    far_stats: int = 0  # tests: the far views' statistics in place of the colour (config.glsl CONFIG_FAR_STATS)
     data_buffers: bool = True  # the grid (and for point sampling the data) as storage buffers (CONFIG_DATA_BUFFER)
     # the empty pass (draw): the fragments whose rays meet no element shaded by a small program first, where
     # the grid has enough empty cells on a GL that masks branches (None: encode.tolerances.EMPTY_PASS_MIN_SHARE
     # and context.masks_branches; True/False: always/never)
     empty_pass: bool | None = None
+    # the far pass (draw): with --aa, the fragments whose footprint the far views' statistics alone shade drawn
+    # by a program of the far colour alone first, in views where some footprint can be that wide, on a GL
+    # that masks branches (None: context.masks_branches; True/False: always/never)
+    far_pass: bool | None = None
     background: tuple[float, float, float] = (0.02, 0.02, 0.025)
     light_color: tuple[float, float, float] = (1.0, 1.0, 1.0)
     ambient: tuple[float, float, float] = (0.08, 0.08, 0.08)
@@ -344,7 +385,8 @@ class Renderer(ProgramOwner):
         self.defines = variant_defines(detail, shadows=self.options.shadows, curved=curved,
                                        aa=self.options.aa, generic=self.options.generic,
                                        aa_samples=self.options.aa_samples, aovs=self.options.aovs,
-                                       profile_stage=self.options.profile_stage)
+                                       profile_stage=self.options.profile_stage,
+                                       far_stats=self.options.far_stats)
         if detail is not None and self.options.data_buffers:
             # the grid and the data read from storage buffers, --aa the grid alone (its many inlined data
             # reads cost it more from a buffer close up): on llvmpipe 0.50-0.92x the point-sampled frame
@@ -359,7 +401,10 @@ class Renderer(ProgramOwner):
         self._near_key = b""  # ... and its view-projection matrix
         self._programs: dict[bool, tuple[moderngl.Program, moderngl.VertexArray]] = {}
         self._empty_programs: dict[bool, tuple[moderngl.Program, moderngl.VertexArray]] = {}
+        self._far_program: tuple[moderngl.Program, moderngl.VertexArray] | None = None
+        self._far_reach = False  # enough of the last view's footprints reach FAR_BLEND_FULL (the far pass)
         # the empty pass's rule (None options): decided once, not per frame
+        self._far_wanted = masks_branches(self.ctx)
         self._empty_wanted = detail is not None and masks_branches(self.ctx) and (
             float((detail.grid[..., 1] < 0.5).mean()) >= EMPTY_PASS_MIN_SHARE["aa" if self.options.aa else "point"])
         self._vbo, self._ibo = mesh_buffers(self.ctx, mesh)
@@ -405,6 +450,30 @@ class Renderer(ProgramOwner):
             self.detail.bind_samplers(program)
             self._empty_programs[near] = (program, vao)
         return self._empty_programs[near]
+
+    def _far_variant(self) -> tuple[moderngl.Program, moderngl.VertexArray] | None:
+        """The far pass's program for the last view (None: not drawn): with the far views' variant, where
+        some footprint of the view can reach ``FAR_BLEND_FULL`` cells and at least ``FAR_PASS_MIN_SHARE``
+        of the mesh's area on screen is estimated to (:func:`footprint_cells_share`), on a GL that masks
+        branches (a GPU skips the exact walk by branching), outside bench --profile's stages and the tests'
+        statistics."""
+        wanted = self.options.far_pass
+        if wanted is None:
+            wanted = self._far_wanted
+        if (not wanted or self._near or not self._far_reach or not self.defines.get("VARIANT_FAR")
+                or self.defines.get("CONFIG_PROFILE_STAGE") or self.defines.get("CONFIG_FAR_STATS")):
+            return None
+        if self._far_program is None:
+            program = build_program(self.ctx, "surface.glsl", "surface.glsl", {**self.defines, "VARIANT_FAR_PASS": 1})
+            vao = mesh_vertex_array(self.ctx, program, self.mesh, (self._vbo, self._ibo))[0]
+            self.detail.bind_samplers(program)
+            self._far_program = (program, vao)
+        return self._far_program
+
+    @property
+    def far_pass_drawn(self) -> bool:
+        """Whether the last view is drawn after the far pass."""
+        return self._far_variant() is not None
 
     @property
     def empty_pass_drawn(self) -> bool:
@@ -500,10 +569,14 @@ class Renderer(ProgramOwner):
                 m, n = self.detail.grid.shape[:2]
                 bound = footprint_cells_bound(self.mesh.positions, self.mesh.faces, self.mesh.uvs, vp,
                                               self.size, (n, m))
-                start = far_blend_scale(int(self.defines["CONFIG_AA_SAMPLES"])) * FAR_BLEND_START
-                self._near, self._near_key = bound < start, key
+                scale = far_blend_scale(int(self.defines["CONFIG_AA_SAMPLES"]))
+                self._near, self._near_key = bound < scale * FAR_BLEND_START, key
+                self._far_reach = bound >= scale * FAR_BLEND_FULL and footprint_cells_share(
+                    self.mesh.positions, self.mesh.faces, self.mesh.uvs, vp, self.size, (n, m),
+                    scale * FAR_BLEND_FULL) >= FAR_PASS_MIN_SHARE
         empty = self._empty_variant(self._near)
-        for program in (self.program,) + ((empty[0],) if empty else ()):
+        far = self._far_variant()
+        for program in (self.program,) + ((empty[0],) if empty else ()) + ((far[0],) if far else ()):
             self._upload(program, vp, camera, light)
         if self.msaa:
             self._coverage["u_view_projection"].write(np.asarray(vp, dtype=np.float32).T.copy().tobytes())
@@ -550,6 +623,10 @@ class Renderer(ProgramOwner):
             # the empty pass first: where it shades the visible fragment, the surface program's fragment
             # there has the same depth and fails the depth test (LESS), which skips whole blocks of them
             draw_front_then_back(self.ctx, empty[1])
+        far = self._far_variant()
+        if far is not None:
+            # the far pass likewise: the fragments the far views' statistics alone shade
+            draw_front_then_back(self.ctx, far[1])
         draw_front_then_back(self.ctx, self.vao)
         if self.msaa:
             for target in (self.coverage_fbo, self.centre_fbo):
@@ -622,8 +699,9 @@ class Renderer(ProgramOwner):
         # moderngl rebinds the previously bound framebuffer when it creates one: never leave a released
         # framebuffer bound (a standalone context has no default framebuffer to fall back to)
         parking_framebuffer(self.ctx).use()
-        variants = [obj for programs in (self._programs, self._empty_programs) for pair in programs.values()
-                    for obj in reversed(pair)]
+        variants = [obj for programs in (self._programs, self._empty_programs,
+                                         {0: self._far_program} if self._far_program else {})
+                    for pair in programs.values() for obj in reversed(pair)]
         for obj in (*self._textures, *self._targets, self._depth, self.fbo, *variants, self._vbo, self._ibo,
                     *self._extra):
             obj.release()

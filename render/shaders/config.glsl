@@ -41,6 +41,9 @@
 #ifndef VARIANT_EMPTY
 #define VARIANT_EMPTY 0       // the empty pass: only fragments whose rays meet no element (render/renderer.py)
 #endif
+#ifndef VARIANT_FAR_PASS
+#define VARIANT_FAR_PASS 0    // with VARIANT_FAR: the far pass, only fragments the statistics alone shade
+#endif
 #ifndef VARIANT_SHADOWS
 #define VARIANT_SHADOWS 1     // trace the visible point towards the light (section 5.6)
 #endif
@@ -53,6 +56,10 @@
 #ifndef CONFIG_PROFILE_STAGE
 #define CONFIG_PROFILE_STAGE 0 // bench --profile: stop after stage 1 walk, 2 cell decoding, 3 element
                                // frames, 4 the hit (intervals, CSG), 5 shadows; colour unshaded (0: all)
+#endif
+#ifndef CONFIG_FAR_STATS
+#define CONFIG_FAR_STATS 0    // tests, with VARIANT_FAR: the footprint's statistics from the paths written in
+                              // place of the colour and the AOVs (detail_filtered.glsl far_stats_hit)
 #endif
 #ifndef CONFIG_DATA_BUFFER
 #define CONFIG_DATA_BUFFER 0  // from shader storage buffers (desktop GL; the renderer's choice): 1 the

@@ -883,6 +883,8 @@ DetailHit detail_shade(vec2 uv, vec3 p, vec3 t, vec3 b, vec3 n, vec3 view, vec3 
     SurfaceFrame sf = surface_frame(uv, p, t, b, n, view, l, uv_scale, curvature);
 #if VARIANT_EMPTY
     return detail_empty(sf, duv);
+#elif VARIANT_FAR_PASS
+    return detail_far_pass(sf, duv);
 #elif VARIANT_AA
     return detail_aa(sf, duv);
 #else

@@ -794,6 +794,9 @@ DetailHit detail_aa_exact(SurfaceFrame sf, vec4 duv) {
 // call: on llvmpipe a second inlined copy costs its time even where no lane runs it.
 DetailHit detail_aa(SurfaceFrame sf, vec4 duv) {
 #if VARIANT_FAR
+#if CONFIG_FAR_STATS
+    return far_stats_hit(sf, duv);
+#endif
     float far_w = far_weight(duv);
     DetailHit hit;
     if (far_w < 1.0) {

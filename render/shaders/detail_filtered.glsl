@@ -1,6 +1,9 @@
 // Far views (docs/geometry.md "Antialiasing", "Far views"): where the pixel's footprint covers more
-// than a grid cell, the detail is shaded from the far-view pyramid (encode/prefilter.py; channels in
-// docs/format.md "The far part") rather than from the cells along the centre ray alone. Each texel holds
+// than a grid cell, the detail is shaded from statistics of the footprint rather than from the cells along
+// the centre ray alone: up to FAR_PATHS_END cells integrated from the paths themselves over the exact
+// footprint (far_paths: no texels, so no resolution limit), beyond it read from the far-view pyramid
+// (encode/prefilter.py; channels in docs/format.md "The far part"), which also gives the shadow share
+// at every size. Both give the same means; each pyramid texel holds
 // means over its area of the top surface seen straight down: the shares of the two palette materials'
 // features, their unit normals and the second moments n_u^2 / n_h, n_v^2 / n_h (premultiplied by the
 // feature indicator), and the share in a cast shadow under a 45° light. The
@@ -18,39 +21,45 @@ uniform vec4 u_far_scale0;
 uniform vec4 u_far_offset1;
 uniform vec4 u_far_scale1;
 
-// The blend (docs/geometry.md "Far views"). Between 1 and a few cells a pixel the exact walk's few
-// supersamples (where CSG is needed) undersample the footprint and the pyramid (level 0: sqrt 2 cells a
-// texel) blurs and models: their errors are of different kinds, so a mix is closer than either (bricks,
-// 128², sRGB RMSE against 64 spp). The weight rises from FAR_BLEND_START to FAR_MIX cells (both times k,
-// far_weight), holds FAR_MIX_WEIGHT (the
-// exact colour keeps the rest) and reaches 1 at FAR_BLEND_END, from where the pyramid alone shades and
-// the walk is skipped. Continuous in the footprint, so a zoom does not pop.
-// FAR_BLEND_START (generated from encode/tolerances.py, which the renderer's choice of variant reads too):
-// the footprint (its longer side, in cells) where the pyramid starts
-const float FAR_MIX = 3.0;          // ... where it has FAR_MIX_WEIGHT
-const float FAR_MIX_WEIGHT = 0.75;
-const float FAR_BLEND_END = 8.0;    // ... and where it is all there is
+// The blend (docs/geometry.md "Far views"). Between one and two cells a pixel the exact walk's few
+// supersamples (where CSG is needed) start to undersample the footprint, while the statistics, exact over
+// it, are shaded by a model that needs the footprint to hold the features' walls and floors side by side;
+// the weight rises from FAR_BLEND_START to FAR_BLEND_FULL cells (both times k), from where the statistics
+// alone shade and the walk is skipped. Continuous in the footprint, so a zoom does not pop. Fitted on the
+// bricks (128², sRGB RMSE against 64 spp over the interior, bench/results/far-budget.md).
+// FAR_BLEND_START and FAR_BLEND_FULL (generated from encode/tolerances.py, which the renderer's choice of
+// variants reads too): the footprint (its longer side, in cells) where the statistics start, and where
+// they are all there is.
+// The statistics' source: the paths up to FAR_PATHS_END cells, the pyramid from FAR_PYRAMID_FULL on
+// (between them, a mix of the two estimates of the same means). The paths' cost grows with the cells the
+// footprint covers; the pyramid's error falls as its texels shrink against the footprint.
+const float FAR_PATHS_END = 6.0;
+const float FAR_PYRAMID_FULL = 8.0;
 // Where the mean normal shades the features (no walls, or raised features): the share of the first-order
 // view weighting 1 + (n_uv / n_h) . q applied; 1 would be the full projected-area weighting, which ignores
 // what walls hide of one another. Fitted on the bricks at 35° elevation before the facets.
 const float FAR_VIEW_WEIGHT = 0.7;
+// the paths' statistics: most list entries read over a footprint (the pyramid beyond), chords of a
+// quadratic, strips of a profile edge
+const int FAR_PATHS_MAX_JOBS = 160;
+const int FAR_PATHS_CHORDS = 4;
+const int FAR_PATHS_STRIPS = 2;
 const int FAR_TAPS_MINOR = 2;   // taps across the footprint's shorter side
 const int FAR_MAX_TAPS = 8;     // most taps along its longer side
 
-// The pyramid's weight for a footprint duv = (dFdx(uv), dFdy(uv)). The thresholds are those of the
-// default 4 supersamples; the exact walk's error grows with its supersamples' spacing (the footprint over
-// sqrt N), so with N of them the blend starts k = sqrt(N) / 2 times later, up to twice (16 and more;
-// far_blend_scale, which the renderer's choice of variant reads, is the same), and reaches its mix
-// (1 + k) / 2 times later; the pyramid alone still shades from FAR_BLEND_END on. Fitted with 16 on the
-// bricks (the walk alone below 16 spp's error where 4 needed the pyramid) and on fine grooves several to
-// a pixel (where the pyramid stays better from 4 cells on): bench/results/far-budget.md.
-float far_weight(vec4 duv) {
+// The footprint's longer side in grid cells.
+float footprint_cells(vec4 duv) {
     vec2 g = vec2(u_grid_size);
-    float cells = max(length(duv.xy * g), length(duv.zw * g));
+    return max(length(duv.xy * g), length(duv.zw * g));
+}
+
+// The statistics' weight for a footprint duv = (dFdx(uv), dFdy(uv)). The thresholds are those of the
+// default 4 supersamples; the exact walk's error grows with its supersamples' spacing (the footprint over
+// sqrt N), so with N of them the blend comes k = sqrt(N) / 2 times later, up to twice (16 and more;
+// far_blend_scale, which the renderer's choice of variant reads, is the same).
+float far_weight(vec4 duv) {
     float k = clamp(0.5 * sqrt(float(CONFIG_AA_SAMPLES)), 1.0, 2.0);  // (1 for 4: the same numbers)
-    float mix_at = (0.5 + 0.5 * k) * FAR_MIX;
-    return smoothstep(k * FAR_BLEND_START, mix_at, cells)
-         * mix(FAR_MIX_WEIGHT, 1.0, smoothstep(mix_at, FAR_BLEND_END, cells));
+    return smoothstep(k * FAR_BLEND_START, k * FAR_BLEND_FULL, footprint_cells(duv));
 }
 
 // The features' colour per unit of their share, from facets the moments imply (docs/geometry.md "Far
@@ -67,8 +76,18 @@ float far_weight(vec4 duv) {
 // is shaded with its own normal (its own highlight and clamped diffuse); with shadows, a light below the
 // horizon lights no facet (as the exact walk). Returns false where the moments imply no walls: the caller
 // shades the mean normal.
-bool far_facets(SurfaceFrame sf, Material mat, vec3 m, vec2 mom, float sh, out vec3 color) {
+bool far_facets(SurfaceFrame sf, Material mat, vec3 m, vec3 mom, float sh, out vec3 color) {
     color = vec3(0.0);
+    // the walls' axes: the principal axes of the moments' tensor [[mom.x, mom.z], [mom.z, mom.y]] (u and v
+    // where the cross moment mom.z is 0, as from the pyramid), the mean normal and the view and light
+    // directions taken along them
+    float phi = mom.z != 0.0 ? 0.5 * atan(2.0 * mom.z, mom.x - mom.y) : 0.0;
+    vec2 e1 = vec2(cos(phi), sin(phi));
+    vec2 e2 = vec2(-e1.y, e1.x);
+    vec2 lam = vec2(dot(e1, vec2(mom.x * e1.x + mom.z * e1.y, mom.z * e1.x + mom.y * e1.y)),
+                    dot(e2, vec2(mom.x * e2.x + mom.z * e2.y, mom.z * e2.x + mom.y * e2.y)));
+    mom.xy = max(lam, vec2(0.0));
+    m.xy = vec2(dot(m.xy, e1), dot(m.xy, e2));
     float mt = mom.x + mom.y;
     float flat_part = 1.0 - m.z;
     if (mt < 1e-4 || flat_part < 1e-4) return false;
@@ -78,6 +97,8 @@ bool far_facets(SurfaceFrame sf, Material mat, vec3 m, vec2 mom, float sh, out v
     float ta = sa / c;
     vec2 q = sf.dir.xy / min(sf.dir.z, -1e-6);
     vec2 p = sf.lt.xy / max(sf.lt.z, 1e-6);
+    q = vec2(dot(q, e1), dot(q, e2));
+    p = vec2(dot(p, e1), dot(p, e2));
     float a_floor = 1.0 - aw;
     // facets: 0 the floor; 1 + 2k + j the wall of axis k facing +e_k (j = 0) or -e_k (j = 1)
     float share[5];
@@ -90,7 +111,7 @@ bool far_facets(SurfaceFrame sf, Material mat, vec3 m, vec2 mom, float sh, out v
     float hidden_lit_side = 0.0;  // hidden floor on the side the light also shadows
     float shadow_geo = 0.0;       // the cast shadows of those walls under the light
     for (int k = 0; k < 2; ++k) {
-        vec3 e = k == 0 ? vec3(1.0, 0.0, 0.0) : vec3(0.0, 1.0, 0.0);
+        vec3 e = vec3(k == 0 ? e1 : e2, 0.0);
         float qa = k == 0 ? q.x : q.y;
         float pa = k == 0 ? p.x : p.y;
         float both = aw * (k == 0 ? mom.x : mom.y) / mt;
@@ -141,9 +162,12 @@ bool far_facets(SurfaceFrame sf, Material mat, vec3 m, vec2 mom, float sh, out v
     return true;
 }
 
-// The footprint's mean colour from the pyramid; the AOVs: the base plane where the centre ray meets it,
-// with the footprint's mean normal, feature id -1.
-DetailHit detail_far(SurfaceFrame sf, vec4 duv) {
+// --- the footprint's statistics -------------------------------------------------------------------------
+// Both sources return the means over the footprint F = { uv + a duv.xy + b duv.zw : a, b in [-1/2, 1/2] }
+// of the pyramid's channels, decoded: A = (share.1, share.2, shadow45, n.h), B = (n.u, n.v, m2.u, m2.v).
+
+// From the pyramid: a grid of trilinear taps over F.
+void far_pyramid(SurfaceFrame sf, vec4 duv, out vec4 A, out vec4 B) {
     // the footprint's box by hand: a grid of trilinear taps over the parallelogram uv + a duv.xy + b duv.zw
     // (a, b in [-1/2, 1/2]), FAR_TAPS_MINOR across its shorter side and as many more along its longer one as
     // its elongation asks (at most FAR_MAX_TAPS), each read at the level where the taps are a texel apart
@@ -160,8 +184,8 @@ DetailHit detail_far(SurfaceFrame sf, vec4 duv) {
     vec2 size = vec2(textureSize(u_far0, 0));
     float spacing = min(length(major * size) / float(n_maj), length(minor * size) / float(n_min));
     float lod = max(log2(max(spacing, 1e-6)), 0.0);
-    vec4 A = vec4(0.0);
-    vec4 B = vec4(0.0);
+    A = vec4(0.0);
+    B = vec4(0.0);
     for (int j = 0; j < n_min; ++j) {
         for (int i = 0; i < n_maj; ++i) {
             vec2 uv = sf.uv + ((float(i) + 0.5) / float(n_maj) - 0.5) * major
@@ -173,6 +197,191 @@ DetailHit detail_far(SurfaceFrame sf, vec4 duv) {
     float taps = float(n_min * n_maj);
     A = u_far_offset0 + u_far_scale0 * (A / taps);
     B = u_far_offset1 + u_far_scale1 * (B / taps);
+}
+
+// From the paths: F's mean of the top surface's quantities, integrated over the elements of the cells F
+// covers. Each element (a quadratic as FAR_PATHS_CHORDS chords) is taken as straight bands, one per
+// profile edge off the base (h != 0) split into FAR_PATHS_STRIPS strips, each of the edge's facet normal:
+// a strip's area within F and a cell is its width times the length of its middle line there (exact for a
+// straight band whose width holds no corner of F or the cell), clipped to the cell so that an element
+// listed in several cells counts once. The profile is scaled by the perturbation at the chord's middle. A
+// cap element counts as a band of its end profile Q (beyond the end, over the ending profile's width:
+// its facets where those of the ending profile would show, as at the sides of a V groove's pyramidal
+// end); an intersected end stops short of the through element's centre line by its own extent (the two
+// bands then tile the junction when their profiles are alike); crossing bands both count. Returns false
+// where F has more list entries than FAR_PATHS_MAX_JOBS (the caller takes the pyramid). The shadow share
+// is not integrated (A.z = 0).
+
+// Clip [t0, t1] to lo <= f0 + t df < hi.
+void far_slab(float f0, float df, float lo, float hi, inout float t0, inout float t1) {
+    if (abs(df) < 1e-20) {
+        if (f0 < lo || f0 >= hi) t1 = -1.0;  // (half-open: a line on a cell border counts once)
+        return;
+    }
+    float ta = (lo - f0) / df;
+    float tb = (hi - f0) / df;
+    t0 = max(t0, min(ta, tb));
+    t1 = min(t1, max(ta, tb));
+}
+
+bool far_paths(SurfaceFrame sf, vec4 duv, out vec4 A, out vec4 B, out float X) {
+    X = 0.0;
+    A = vec4(0.0);
+    B = vec4(0.0);
+    vec2 g = vec2(u_grid_size);
+    vec2 ex = 0.5 * abs(duv.xy) + 0.5 * abs(duv.zw);
+    ivec2 lo = clamp(ivec2(floor((sf.uv - ex) * g)), ivec2(0), u_grid_size - 1);
+    ivec2 hi = clamp(ivec2(floor((sf.uv + ex) * g)), ivec2(0), u_grid_size - 1);
+    float det = duv.x * duv.w - duv.y * duv.z;
+    mat2 inv = mat2(duv.w, -duv.y, -duv.z, duv.x) / det;  // columns: uv -> (a, b)
+    ivec2 c = ivec2(lo.x - 1, lo.y);
+    int left = 0;
+    int k = 0;
+    bool done = false;
+    for (int job = 0; job < FAR_PATHS_MAX_JOBS; ++job) {
+        while (left == 0) {
+            ++c.x;
+            if (c.x > hi.x) {
+                c.x = lo.x;
+                ++c.y;
+            }
+            if (c.y > hi.y) break;
+            vec4 gc = grid_cell(c);
+            left = int(gc.g);
+            k = int(gc.r);
+        }
+        if (left == 0) {
+            done = true;
+            break;
+        }
+        Element el = load_element(k);
+        k += el.quad ? 3 : 2;
+        --left;
+        vec4 box = profile_box(el.profile);
+        int np = int(data_texel(el.profile).x);
+        float ext = max(-box.x, box.y);
+        // an intersected end stops at the through element's centre line: its band's half there is the
+        // through element's (taken as this element's extent)
+        float trim0 = 0.0;
+        float trim1 = 0.0;
+        if (rel_kind(el.q1) == REL_TJUNCTION && rel_side(el.q1) == 3) {
+            if (rel_end(el.q1) == 0) trim0 = ext; else trim1 = ext;
+        }
+        if (rel_kind(el.q2) == REL_TJUNCTION && rel_side(el.q2) == 3) {
+            if (rel_end(el.q2) == 0) trim0 = ext; else trim1 = ext;
+        }
+        // the palette slot (encode/prefilter.py palette): the second's own material, the first's, else the
+        // one of nearer diffuse colour (the first on a tie)
+        bool second = el.material == u_far_materials.y;
+        if (!second && el.material != u_far_materials.x) {
+            vec3 kd = load_material(el.material).diffuse;
+            second = distance(kd, load_material(u_far_materials.y).diffuse)
+                   < distance(kd, load_material(u_far_materials.x).diffuse);
+        }
+        vec2 cmin = vec2(c) / g;
+        vec2 cmax = vec2(c + 1) / g;
+        int pieces = el.quad ? FAR_PATHS_CHORDS : 1;
+        float len_all = max(el.s1 - el.s0, 1e-12);
+        for (int p = 0; p < FAR_PATHS_CHORDS; ++p) {
+            if (p >= pieces) break;
+            float ta = float(p) / float(pieces);
+            float tb = float(p + 1) / float(pieces);
+            vec2 P0 = mix(mix(el.p0, el.p1, ta), mix(el.p1, el.p2, ta), ta);
+            vec2 P1 = mix(mix(el.p0, el.p1, tb), mix(el.p1, el.p2, tb), tb);
+            vec2 d = P1 - P0;
+            float len = length(d);
+            if (len < 1e-12) continue;
+            float s = el.s0 + 0.5 * (ta + tb) * len_all;
+            float sg = perturbation_scale(el.perturbation, s);
+            vec2 T = d / len;
+            vec2 N = vec2(-T.y, T.x);
+            float u0 = p == 0 ? min(trim0 / len, 1.0) : 0.0;
+            float u1 = p == pieces - 1 ? 1.0 - min(trim1 / len, 1.0) : 1.0;
+            vec2 pa = profile_point(el.profile, 0);
+            for (int i = 1; i < CONFIG_MAX_HITS; ++i) {
+                if (i >= np) break;
+                vec2 pb = profile_point(el.profile, i);
+                float dx = pb.x - pa.x;
+                float dh = pb.y - pa.y;
+                if (dx > 0.0 && (pa.y != 0.0 || pb.y != 0.0)) {
+                    float L = sqrt(dx * dx + dh * dh);
+                    vec4 w = vec4(1.0, -dh / L, dx / L, dh * dh / (L * dx));
+                    for (int st = 0; st < FAR_PATHS_STRIPS; ++st) {
+                        float x = (pa.x + (float(st) + 0.5) / float(FAR_PATHS_STRIPS) * dx) * sg;
+                        vec2 Q0 = P0 + x * N;
+                        float t0 = u0;
+                        float t1 = u1;
+                        far_slab(Q0.x, d.x, cmin.x, cmax.x, t0, t1);
+                        far_slab(Q0.y, d.y, cmin.y, cmax.y, t0, t1);
+                        vec2 q0 = inv * (Q0 - sf.uv);
+                        vec2 dq = inv * d;
+                        far_slab(q0.x, dq.x, -0.5, 0.5, t0, t1);
+                        far_slab(q0.y, dq.y, -0.5, 0.5, t0, t1);
+                        if (t1 <= t0) continue;
+                        float l = len * (t1 - t0) * dx * sg / float(FAR_PATHS_STRIPS);
+                        if (second) A.y += l; else A.x += l;
+                        A.w += l * w.z;
+                        B.xy += l * w.y * N;
+                        B.zw += l * w.w * N * N;
+                        X += l * w.w * N.x * N.y;
+                    }
+                }
+                pa = pb;
+            }
+        }
+    }
+    float area = max(abs(det), 1e-20);
+    A /= area;
+    B /= area;
+    X /= area;
+    return done;
+}
+
+#if CONFIG_FAR_STATS
+// The tests' hook (tests/render/test_render_far.py): the footprint's statistics from the paths written
+// as they are in place of the colour and the AOVs. 1: colour (share.1, share.2, n.h), hit height n.u,
+// normal (n.v, m2.u, m2.v), texture normal (uv, the cross moment n_u n_v / n_h); 2: colour duv.xyz, hit
+// height duv.w, normal (1 where the paths' job list held the footprint, else 0, 0, 0).
+DetailHit far_stats_hit(SurfaceFrame sf, vec4 duv) {
+    vec4 A;
+    vec4 B;
+    float X;
+    bool done = far_paths(sf, duv, A, B, X);
+    DetailHit hit;
+    hit.discard_fragment = false;
+    hit.feature = -1;
+    hit.world = sf.p;
+#if CONFIG_FAR_STATS == 1
+    hit.color = vec3(A.x, A.y, A.w);
+    hit.height = B.x;
+    hit.world_normal = B.yzw;
+    hit.texture_normal = vec3(sf.uv, X);
+#else
+    hit.color = duv.xyz;
+    hit.height = duv.w;
+    hit.world_normal = vec3(done ? 1.0 : 0.0, 0.0, 0.0);
+    hit.texture_normal = vec3(sf.uv, 0.0);
+#endif
+    return hit;
+}
+#endif
+
+// The footprint's mean colour from its statistics; the AOVs: the base plane where the centre ray meets it,
+// with the footprint's mean normal, feature id -1.
+DetailHit detail_far(SurfaceFrame sf, vec4 duv) {
+    // the paths' statistics, the pyramid's mixed in from FAR_PATHS_END cells (alone from FAR_PYRAMID_FULL,
+    // or where the paths' job list would overflow); the pyramid's shadow share at every size
+    float wp = smoothstep(FAR_PATHS_END, FAR_PYRAMID_FULL, footprint_cells(duv));
+    vec4 A = vec4(0.0);
+    vec4 B = vec4(0.0);
+    float X = 0.0;  // the cross moment n_u n_v / n_h (the pyramid has none: 0)
+    if (wp < 1.0 && !far_paths(sf, duv, A, B, X)) wp = 1.0;
+    vec4 Ap;
+    vec4 Bp;
+    far_pyramid(sf, duv, Ap, Bp);
+    A = vec4(mix(A.xy, Ap.xy, wp), Ap.z, mix(A.w, Ap.w, wp));
+    B = mix(B, Bp, wp);
+    X *= 1.0 - wp;
     float af = clamp(A.x + A.y, 0.0, 1.0);
     float ab = 1.0 - af;
     // the shares in shadow: the 45° share scaled by the light's cotangent (a groove wall's shadow is
@@ -210,7 +419,7 @@ DetailHit detail_far(SurfaceFrame sf, vec4 duv) {
         vec3 ks = mix(p2.specular, p1.specular, w1);
         float s = mix(p2.shininess, p1.shininess, w1);
         vec3 m = vec3(B.xy, A.w) / af;
-        vec2 mom = max(B.zw / af, vec2(0.0));
+        vec3 mom = vec3(max(B.zw / af, vec2(0.0)), X / af);
         // the features' shadowed share for the facets: their own walls' cast shadows under this light
         // (sh < 0), none without shadows (below the horizon far_facets lights nothing)
         float sh = 0.0;
@@ -233,7 +442,8 @@ DetailHit detail_far(SurfaceFrame sf, vec4 duv) {
             // the diffuse term and widening the highlight (Toksvig)
             vec2 q = FAR_VIEW_WEIGHT * sf.dir.xy / min(sf.dir.z, -1e-6);
             float mz = max(m.z, 0.05);
-            vec3 mv = vec3(m.xy + mom * q, m.z + dot(m.xy, q)) / max(1.0 + dot(m.xy, q) / mz, 0.1);
+            vec2 mq = vec2(mom.x * q.x + mom.z * q.y, mom.z * q.x + mom.y * q.y);  // the moments' tensor times q
+            vec3 mv = vec3(m.xy + mq, m.z + dot(m.xy, q)) / max(1.0 + dot(m.xy, q) / mz, 0.1);
             mv.z = max(mv.z, 0.05);
             float len = clamp(length(mv), 1e-4, 1.0);
             vec3 nw = world_normal(sf, mv / length(mv));
@@ -257,3 +467,19 @@ DetailHit detail_far(SurfaceFrame sf, vec4 duv) {
     hit.texture_normal = nt;
     return hit;
 }
+
+#if VARIANT_FAR_PASS
+// The far pass (render/renderer.py): drawn before the surface program where some footprint of the view can
+// reach FAR_BLEND_FULL, it shades the fragments that the statistics alone shade there (detail_aa's
+// detail_far, the same call) and discards the rest; the surface program's fragments then fail the depth
+// test where it wrote. On llvmpipe a fragment pays for its whole program, the exact walk included, where
+// only the far colour is used; a whole block of fragments failing the depth test skips it.
+DetailHit detail_far_pass(SurfaceFrame sf, vec4 duv) {
+    if (far_weight(duv) < 1.0) {
+        DetailHit hit;
+        hit.discard_fragment = true;
+        return hit;
+    }
+    return detail_far(sf, duv);
+}
+#endif
