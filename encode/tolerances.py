@@ -111,14 +111,14 @@ REL_NONE, REL_CORNER, REL_TJUNCTION, REL_CAP = 0, 1, 2, 3
 #: relation sides
 SIDE_NONE, SIDE_LEFT, SIDE_RIGHT, SIDE_BOTH = 0, 1, 2, 3
 
-#: --aa's far views (docs/geometry.md "Far views"): the footprint, its longer side in grid cells, where the
-#: footprint's statistics start to be blended in; the renderer leaves their code out of a frame whose
-#: footprints all stay below it (``render.renderer.footprint_cells_bound``)
-FAR_BLEND_START = 1.2
+#: --aa's far views (docs/geometry.md "Far views"): the footprint, the geometric mean of its sides in grid
+#: cells, where the footprint's statistics start to be blended in; the renderer leaves their code out of a
+#: frame whose footprints' longer sides all stay below it (``render.renderer.footprint_cells_bound``)
+FAR_BLEND_START = 0.9
 #: ... and from where they alone shade (the exact walk skipped); on a GL that masks branches the renderer
 #: draws those fragments first with a program of the far colour alone (the far pass) where some footprint
 #: of the view can reach it
-FAR_BLEND_FULL = 2.0
+FAR_BLEND_FULL = 1.5
 #: ... where at least this share of the mesh's area on screen is estimated to reach FAR_BLEND_FULL
 #: (``render.renderer.footprint_cells_share``; below it the pass's own draw costs more than it skips)
 FAR_PASS_MIN_SHARE = 0.5

@@ -135,9 +135,10 @@ def far_blend_scale(aa_samples: int) -> float:
 def footprint_cells_bound(positions: np.ndarray, faces: np.ndarray, uvs: np.ndarray,
                           view_projection: np.ndarray, size: tuple[int, int], cells: tuple[int, int],
                           pad: float = 1.25, max_clipped: int = 2000) -> float:
-    """An upper bound, over every fragment the mesh can give in this view, of the footprint that
-    ``--aa``'s far views measure (``far_weight`` in ``shaders/detail_filtered.glsl``): the longer of the
-    UV changes per pixel along x and y, in grid cells (``cells``: the grid's columns and rows). Per
+    """An upper bound, over every fragment the mesh can give in this view, of the longer of the UV changes
+    per pixel along x and y, in grid cells (``cells``: the grid's columns and rows): so also of the
+    footprint that ``--aa``'s far views measure (``far_weight`` in ``shaders/detail_filtered.glsl``, the
+    geometric mean of the two). Per
     triangle, the perspective-correct UV is ``q_uv / q_w`` with ``q_uv`` (UV over clip w) and ``q_w`` (1
     over w) affine on the screen, so its change per pixel is ``N / q_w²`` with ``N`` affine: bounded by
     the largest ``|N|`` over the vertices of the triangle's part on screen and the smallest ``q_w`` there,
@@ -189,9 +190,9 @@ def footprint_cells_share(positions: np.ndarray, faces: np.ndarray, uvs: np.ndar
                           view_projection: np.ndarray, size: tuple[int, int], cells: tuple[int, int],
                           threshold: float) -> float:
     """An estimate of the share of the mesh's area on screen (its triangles in front of the camera, both
-    sides, unclipped) whose footprint (as :func:`footprint_cells_bound` measures it) reaches ``threshold``
-    cells, each triangle judged by its footprint at its centroid on screen: what the far pass can take over
-    (``Renderer``'s choice to draw it; not a bound)."""
+    sides, unclipped) whose footprint reaches ``threshold`` cells as ``far_weight`` measures it (the
+    geometric mean of the UV changes per pixel along x and y, in cells), each triangle judged at its
+    centroid on screen: what the far pass can take over (``Renderer``'s choice to draw it; not a bound)."""
     w_px, h_px = size
     g = np.asarray(cells, dtype=np.float64)
     tri = clip_coordinates(positions, view_projection)[faces]
@@ -213,8 +214,9 @@ def footprint_cells_share(positions: np.ndarray, faces: np.ndarray, uvs: np.ndar
     gx = (dq1 * e2[:, 1:2] - dq2 * e1[:, 1:2]) / det[:, None]
     gy = (dq2 * e1[:, 0:1] - dq1 * e2[:, 0:1]) / det[:, None]
     qc = q.mean(1)
-    foot = np.maximum(*(np.linalg.norm((d[:, :2] * qc[:, 2:3] - qc[:, :2] * d[:, 2:3]) * g, axis=1)
-                        for d in (gx, gy))) / qc[:, 2] ** 2
+    sides = [np.linalg.norm((d[:, :2] * qc[:, 2:3] - qc[:, :2] * d[:, 2:3]) * g, axis=1) / qc[:, 2] ** 2
+             for d in (gx, gy)]
+    foot = np.sqrt(sides[0] * sides[1])
     area = 0.5 * np.abs(det)
     return float(area[foot >= threshold].sum() / area.sum())
 

@@ -21,10 +21,10 @@ uniform vec4 u_far_scale0;
 uniform vec4 u_far_offset1;
 uniform vec4 u_far_scale1;
 
-// The blend (docs/geometry.md "Far views"). Between one and two cells a pixel the exact walk's few
+// The blend (docs/geometry.md "Far views"). From about a cell a pixel the exact walk's few
 // supersamples (where CSG is needed) start to undersample the footprint, while the statistics, exact over
 // it, are shaded by a model that needs the footprint to hold the features' walls and floors side by side;
-// the weight rises from FAR_BLEND_START to FAR_BLEND_FULL cells (both times k), from where the statistics
+// the weight rises from FAR_BLEND_START to FAR_BLEND_FULL cells (footprint_cells, both times k), from where the statistics
 // alone shade and the walk is skipped. Continuous in the footprint, so a zoom does not pop. Fitted on the
 // bricks (128², sRGB RMSE against 64 spp over the interior, bench/results/far-budget.md).
 // FAR_BLEND_START and FAR_BLEND_FULL (generated from encode/tolerances.py, which the renderer's choice of
@@ -47,10 +47,12 @@ const int FAR_PATHS_STRIPS = 2;
 const int FAR_TAPS_MINOR = 2;   // taps across the footprint's shorter side
 const int FAR_MAX_TAPS = 8;     // most taps along its longer side
 
-// The footprint's longer side in grid cells.
+// The footprint's size in grid cells: the geometric mean of its sides (a grazing footprint, long and
+// narrow, leaves the statistics' model less to see side by side than its longer side says: on the bricks,
+// letters, crossing and rings at 5-10° of elevation the longer side's blend was 1.3-4.4x the error).
 float footprint_cells(vec4 duv) {
     vec2 g = vec2(u_grid_size);
-    return max(length(duv.xy * g), length(duv.zw * g));
+    return sqrt(length(duv.xy * g) * length(duv.zw * g));
 }
 
 // The statistics' weight for a footprint duv = (dFdx(uv), dFdy(uv)). The thresholds are those of the

@@ -153,7 +153,7 @@ def test_pixels_below_the_blend_start_are_the_exact_aa(ctx):
     mesh = load_mesh(SAMPLES / "plane.obj")
     detail = load_detail(SAMPLES / "bricks.paths.json")
     assert detail.ensure_far()
-    # footprints of at most 0.6 cells (measured; the blend starts at 1.5)
+    # footprints of at most 0.6 cells (measured; the blend starts at 0.9)
     cam = orbit_camera(mesh.centre, mesh.radius, (30.0, 60.0, 1.0), 35.0, (64, 64))
     a = Renderer(mesh, (64, 64), detail, RenderOptions(aa=True), ctx=ctx)
     a._near_defines = None  # the program with the pyramid's code, whatever the view (not the near variant)
@@ -167,8 +167,8 @@ def test_pixels_below_the_blend_start_are_the_exact_aa(ctx):
 
 def test_more_supersamples_start_the_blend_later_and_the_renderer_knows_it(ctx):
     """With 16 supersamples the blend starts at twice the footprint (far_blend_scale): a view whose
-    footprints stay below 3 cells (bound 1.78) is drawn without the pyramid's code by the renderer, and is
-    what the program with it draws, bit for bit (weight 0); with 4, that view needs the pyramid."""
+    footprints stay below 1.8 cells (bound 1.52) is drawn without the far views' code by the renderer, and
+    is what the program with it draws, bit for bit (weight 0); with 4, that view needs them."""
     from path_detail.render.renderer import far_blend_scale
 
     assert [far_blend_scale(n) for n in (1, 4, 9, 16, 64)] == [1.0, 1.0, 1.5, 2.0, 2.0]
@@ -176,7 +176,7 @@ def test_more_supersamples_start_the_blend_later_and_the_renderer_knows_it(ctx):
     detail = load_detail(SAMPLES / "bricks.paths.json")
     assert detail.ensure_far()
     size = (48, 48)
-    cam = orbit_camera(mesh.centre, mesh.radius, (30.0, 60.0, 3.0), 35.0, size)
+    cam = orbit_camera(mesh.centre, mesh.radius, (30.0, 60.0, 2.2), 35.0, size)
     auto = Renderer(mesh, size, detail, RenderOptions(aa=True, aa_samples=16), ctx=ctx)
     always = Renderer(mesh, size, detail, RenderOptions(aa=True, aa_samples=16), ctx=ctx)
     always._near_defines = None
