@@ -39,10 +39,12 @@ const float FAR_PYRAMID_FULL = 8.0;
 // view weighting 1 + (n_uv / n_h) . q applied; 1 would be the full projected-area weighting, which ignores
 // what walls hide of one another. Fitted on the bricks at 35° elevation before the facets.
 const float FAR_VIEW_WEIGHT = 0.7;
-// the paths' statistics: most list entries read over a footprint (the pyramid beyond), chords of a
-// quadratic, strips of a profile edge
+// the paths' statistics: most list entries read over a footprint (the pyramid beyond), most chords of a
+// quadratic and their largest distance from it (cells), strips of a profile edge
 const int FAR_PATHS_MAX_JOBS = 160;
-const int FAR_PATHS_CHORDS = 4;
+const int FAR_PATHS_CHORDS = 8;
+const float FAR_PATHS_SAG = 0.05;
+const int FAR_PATHS_PERTURBED = 4;
 const int FAR_PATHS_STRIPS = 2;
 const int FAR_TAPS_MINOR = 2;   // taps across the footprint's shorter side
 const int FAR_MAX_TAPS = 8;     // most taps along its longer side
@@ -202,7 +204,7 @@ void far_pyramid(SurfaceFrame sf, vec4 duv, out vec4 A, out vec4 B) {
 }
 
 // From the paths: F's mean of the top surface's quantities, integrated over the elements of the cells F
-// covers. Each element (a quadratic as FAR_PATHS_CHORDS chords) is taken as straight bands, one per
+// covers. Each element (a quadratic as chords) is taken as straight bands, one per
 // profile edge off the base (h != 0) split into FAR_PATHS_STRIPS strips, each of the edge's facet normal:
 // a strip's area within F and a cell is its width times the length of its middle line there (exact for a
 // straight band whose width holds no corner of F or the cell), clipped to the cell so that an element
@@ -282,7 +284,13 @@ bool far_paths(SurfaceFrame sf, vec4 duv, out vec4 A, out vec4 B, out float X) {
         }
         vec2 cmin = vec2(c) / g;
         vec2 cmax = vec2(c + 1) / g;
-        int pieces = el.quad ? FAR_PATHS_CHORDS : 1;
+        // the chords: as many as keep each within FAR_PATHS_SAG cells of a quadratic (a chord of 1/n of the
+        // parameter strays |p0 - 2 p1 + p2| / (4 n^2) from it), at least FAR_PATHS_PERTURBED where the profile's
+        // scale varies along the element (taken at each chord's middle), at most FAR_PATHS_CHORDS; a line
+        // (p1 its midpoint) is its own chord
+        float bend = length(el.p0 - 2.0 * el.p1 + el.p2) * 0.25 * max(g.x, g.y);
+        float want = max(sqrt(bend / FAR_PATHS_SAG), el.perturbation >= 0 ? float(FAR_PATHS_PERTURBED) : 1.0);
+        int pieces = int(clamp(ceil(want), 1.0, float(FAR_PATHS_CHORDS)));
         float len_all = max(el.s1 - el.s0, 1e-12);
         for (int p = 0; p < FAR_PATHS_CHORDS; ++p) {
             if (p >= pieces) break;
