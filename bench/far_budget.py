@@ -4,12 +4,13 @@ on the sweep's plane (bricks, 128², view 30,35,D, light 60,50; sRGB RMSE agains
     python bench/far_budget.py                  # bench/results/far-budget.{md,json}
     python bench/far_budget.py --distances 8 --report r.json
 
-Rows, all in one process: ``--aa`` as shipped; the exact walk alone (no pyramid); the same with 16
+Rows, all in one process: ``--aa`` as shipped; the exact walk alone (no far views); the same with 16
 supersamples, and ``--aa --samples 16`` (its blend starts later, ``render.renderer.far_blend_scale``); 16 spp;
-the pyramid alone
-(its blend weight forced to 1); the same shading from pyramids of 1, 0.5 and 0.25 cells a texel read by an
-8×8 grid of nearest taps over the exact footprint (level 0), which separates the shading model from the
-stored pyramid's resolution and filter; and the 64-spp reference against 256 spp at the largest D. The
+the footprint's statistics alone (their blend weight forced to 1: from the paths, as shipped, within their
+range); the same shading from the pyramid alone (the paths' share forced to 0) and from pyramids of 1, 0.5
+and 0.25 cells a texel read by an 8×8 grid of nearest taps over the exact footprint (level 0), which
+separates the shading model from the stored pyramid's resolution and filter; and the 64-spp reference
+against 256 spp at the largest D. The
 variants of ``render/shaders/detail_filtered.glsl`` are substituted through the shader assembler's table of
 generated files (``render.program.GENERATED``), the finer pyramids built by ``prefilter.build_far`` with
 their level-0 size overridden; nothing in the renderer changes. Bad options print one line and exit 2.
@@ -36,13 +37,16 @@ SAMPLES = ROOT / "samples"
 SHADER = ROOT / "render" / "shaders" / "detail_filtered.glsl"
 #: the supersamples of the accurate setting's rows (`--aa --samples 16`)
 ACCURATE = aa_sweep.ACCURATE_AA_SAMPLES
-#: the pyramid alone: far_weight's blend replaced by 1
-_WEIGHT = "return smoothstep(k * FAR_BLEND_START, mix_at, cells)"
-_ALONE = "return 1.0 + 0.0 * smoothstep(k * FAR_BLEND_START, mix_at, cells)"
+#: the statistics alone: far_weight's blend replaced by 1
+_WEIGHT = "return smoothstep(k * FAR_BLEND_START, k * FAR_BLEND_FULL, footprint_cells(duv));"
+_ALONE = "return 1.0 + 0.0 * smoothstep(k * FAR_BLEND_START, k * FAR_BLEND_FULL, footprint_cells(duv));"
+#: ... from the pyramid alone: the paths' share replaced by 0
+_SOURCE = "float wp = smoothstep(FAR_PATHS_END, FAR_PYRAMID_FULL, footprint_cells(duv));"
+_PYRAMID = "float wp = 1.0 + 0.0 * smoothstep(FAR_PATHS_END, FAR_PYRAMID_FULL, footprint_cells(duv));"
 #: the exact footprint's box: 8x8 nearest taps on level 0 in place of the shipped taps
 _TAPS_START, _TAPS_END = "    // the footprint's box by hand", "    A = u_far_offset0"
-_BOX = """    vec4 A = vec4(0.0);
-    vec4 B = vec4(0.0);
+_BOX = """    A = vec4(0.0);
+    B = vec4(0.0);
     ivec2 sz = textureSize(u_far0, 0);
     for (int j = 0; j < 8; ++j) {
         for (int i = 0; i < 8; ++i) {
@@ -109,11 +113,12 @@ def run(args: argparse.Namespace, advance) -> dict:
         raise RuntimeError("the bricks got no far pyramid")
     size = (args.size, args.size)
     shipped = SHADER.read_text(encoding="utf-8")
-    if _WEIGHT not in shipped or _TAPS_START not in shipped or _TAPS_END not in shipped:
+    if any(line not in shipped for line in (_WEIGHT, _SOURCE, _TAPS_START, _TAPS_END)):
         raise RuntimeError(f"{SHADER.name} no longer has the lines the budget's variants replace")
     a, b = shipped.index(_TAPS_START), shipped.index(_TAPS_END)
     alone = shipped.replace(_WEIGHT, _ALONE)
-    box = (shipped[:a] + _BOX + shipped[b:]).replace(_WEIGHT, _ALONE)
+    pyramid = alone.replace(_SOURCE, _PYRAMID)
+    box = (shipped[:a] + _BOX + shipped[b:]).replace(_WEIGHT, _ALONE).replace(_SOURCE, _PYRAMID)
 
     def cam(d):
         return orbit_camera(mesh.centre, mesh.radius, (aa_sweep.AZIMUTH, aa_sweep.ELEVATION, d), DEFAULT_FOV, size)
@@ -139,15 +144,18 @@ def run(args: argparse.Namespace, advance) -> dict:
     _variant(None)
     rows.append(row("`--aa` (the blend)", {d: draw(detail, RenderOptions(aa=True), d) for d in args.distances}))
     bare = dataclasses.replace(detail, far=None)
-    rows.append(row("the exact walk alone (no pyramid)",
+    rows.append(row("the exact walk alone (no far views)",
                     {d: draw(bare, RenderOptions(aa=True), d) for d in args.distances}))
     rows.append(row(f"the exact walk alone, {ACCURATE} supersamples",
                     {d: draw(bare, RenderOptions(aa=True, aa_samples=ACCURATE), d) for d in args.distances}))
     rows.append(row(f"`--aa --samples {ACCURATE}` (the blend {far_blend_scale(ACCURATE):g}× later)",
                     {d: draw(detail, RenderOptions(aa=True, aa_samples=ACCURATE), d) for d in args.distances}))
     rows.append(row("16 spp", {d: draw(detail, RenderOptions(), d, 16) for d in args.distances}))
-    advance("pyramid alone")
+    advance("statistics alone")
     _variant(alone)
+    rows.append(row("the statistics alone, from the paths",
+                    {d: draw(detail, RenderOptions(aa=True), d) for d in args.distances}))
+    _variant(pyramid)
     cpt = detail.grid.shape[1] / detail.far.shape[1]  # grid cells per level-0 texel along u
     rows.append(row(f"the pyramid alone, as stored ({cpt:.2f} cells a texel)",
                     {d: draw(detail, RenderOptions(aa=True), d) for d in args.distances}))
@@ -195,7 +203,7 @@ def markdown(res: dict) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
-    steps = ["reference", "--aa", "pyramid alone", "1 cells a texel", "0.5 cells a texel", "0.25 cells a texel",
+    steps = ["reference", "--aa", "statistics alone", "1 cells a texel", "0.5 cells a texel", "0.25 cells a texel",
              "256 spp"]
     with Progress(transient=True) as progress:
         task = progress.add_task("far budget", total=len(steps))
