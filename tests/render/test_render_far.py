@@ -23,10 +23,12 @@ from helpers import SAMPLES, line_path, scene_doc
 
 LIGHT = (60.0, 50.0)
 #: the far plane's interior mean colour against the 64-spp reference's (linear RGB, each channel);
-#: measured 0.0026 bright (the pyramid's facet model: docs/geometry.md "Far views"; 0.0038 dark before it)
+#: measured 0.0003 dark (the footprint's statistics: docs/geometry.md "Far views"; 0.0026 bright from the
+#: pyramid mixed with the walk, 0.0038 dark before the facets)
 MEAN_TOL = 0.004
-#: frame-to-frame difference energy of --aa over the reference's (issue 14's target): measured 0.78 (the
-#: exact --aa alone 1.17, point sampling 61; 1.25 with 2x2-cell texels and the blend over 2.5-5 cells)
+#: frame-to-frame difference energy of --aa over the reference's (issue 14's target): measured 0.94 (0.78
+#: with the pyramid mixed with the walk up to 8 cells, 1.25 with 2x2-cell texels and the blend over 2.5-5
+#: cells; the exact --aa alone 1.17, point sampling 61)
 FLICKER_RATIO = 1.0
 
 
@@ -45,8 +47,9 @@ def _interior(ref):
 
 @pytest.mark.parametrize("aa_samples", [4, 16])
 def test_a_far_plane_of_fine_grooves_converges_to_the_reference_mean(ctx, grooves, aa_samples):
-    """Several grooves to a pixel: the pyramid decides, with 4 supersamples and with 16 (whose blend starts
-    later, and reaches its mix soon enough: at 6 cells its mean was 0.0048 bright)."""
+    """Several grooves to a pixel: the footprint's statistics decide, with 4 supersamples and with 16 (whose
+    blend starts later; at these footprints both are the statistics alone: RMSE 0.0073 against the exact
+    walk's 0.0144 and point sampling's 0.113)."""
     mesh, detail = grooves
     size = 48
     cam = orbit_camera(mesh.centre, mesh.radius, (30.0, 60.0, 4.0), 35.0, (size, size))
@@ -59,7 +62,7 @@ def test_a_far_plane_of_fine_grooves_converges_to_the_reference_mean(ctx, groove
     img, img_exact, img_point = far.render(cam, LIGHT), exact.render(cam, LIGHT), point.render(cam, LIGHT)
     inside = _interior(ref)
     assert inside.sum() > 300
-    # the view is far: the pyramid decides (the exact walk alone is visibly off)
+    # the view is far: the statistics decide (the exact walk alone is visibly off)
     assert np.abs(img.color - img_exact.color)[inside, :3].max() > 0.02
     mean_ref = ref.color[inside, :3].mean(0)
     np.testing.assert_allclose(img.color[inside, :3].mean(0), mean_ref, atol=MEAN_TOL)
@@ -104,10 +107,11 @@ def _trapezoid_error(ctx, trapezoids, light, options):
 @pytest.mark.parametrize("generic", [False, True])
 def test_trapezoid_grooves_seen_low_keep_their_mean_colour(ctx, trapezoids, generic):
     # the walls turned away from the view hide part of the floors, and those turned away from the light
-    # shadow part of them; the pyramid's facets (docs/geometry.md "Far views") carry both (measured: mean
-    # within 0.0005, RMSE 0.011; the mean normal with its fitted view weighting before them: 0.039 bright,
-    # 0.049). The generic variant, built for protrusions, tells at run time that these grooves have none and
-    # shades the same facets (measured with the base-shadow / mean-normal model instead: 0.054 bright, 0.056)
+    # shadow part of them; the far views' facets (docs/geometry.md "Far views") carry both (measured: mean
+    # within 0.0006, RMSE 0.0084; 0.0005, 0.011 from the pyramid; the mean normal with its fitted view
+    # weighting before them: 0.039 bright, 0.049). The generic variant, built for protrusions, tells at run
+    # time that these grooves have none and shades the same facets (measured with the base-shadow /
+    # mean-normal model instead: 0.054 bright, 0.056)
     d = _trapezoid_error(ctx, trapezoids, LIGHT, RenderOptions(aa=True, generic=generic))
     np.testing.assert_allclose(d.mean(0), 0.0, atol=MEAN_TOL)
     assert float(np.sqrt((d**2).mean())) < 0.02
@@ -115,7 +119,7 @@ def test_trapezoid_grooves_seen_low_keep_their_mean_colour(ctx, trapezoids, gene
 
 def test_a_light_below_the_horizon_lights_no_far_facet(ctx, trapezoids):
     # the exact walk and the reference light nothing (ambient alone); the facets, walls facing the light
-    # included, neither (measured: mean within 0.0002, RMSE 0.0011; lit walls before: 0.017 bright, 0.026)
+    # included, neither (measured: mean within 0.0001, RMSE 0.0008; lit walls before: 0.017 bright, 0.026)
     d = _trapezoid_error(ctx, trapezoids, (0.0, -5.0), RenderOptions(aa=True))
     np.testing.assert_allclose(d.mean(0), 0.0, atol=0.001)
     assert float(np.sqrt((d**2).mean())) < 0.004

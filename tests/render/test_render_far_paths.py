@@ -145,7 +145,7 @@ def _far_and_reference(ctx, mesh, detail, azimuth, light_azimuth):
 def test_walls_across_the_axes_keep_their_far_colour(ctx, turned):
     """The facets follow the principal axes of the moments' tensor, the cross moment included: the
     diagonal grooves seen and lit from 45° further round are the grooves along u (the same far colour, and
-    each within the 64-spp reference's; measured: the two 0.0002 apart, each within 0.0008 of its
+    each within the 64-spp reference's; measured: the two 0.0001 apart, each within 0.0003 of its
     reference; with the walls split along u and v, 0.13 off)."""
     mesh, along, diag = turned
     a, ref_a = _far_and_reference(ctx, mesh, along, 30.0, 60.0)
