@@ -41,7 +41,7 @@ const float FAR_PYRAMID_FULL = 8.0;
 const float FAR_VIEW_WEIGHT = 0.7;
 // the paths' statistics: most list entries read over a footprint (the pyramid beyond), most chords of a
 // quadratic and their largest distance from it (cells), strips of a profile edge
-const int FAR_PATHS_MAX_JOBS = 160;
+const int FAR_PATHS_MAX_JOBS = 400;
 const int FAR_PATHS_CHORDS = 8;
 const float FAR_PATHS_SAG = 0.05;
 const int FAR_PATHS_PERTURBED = 4;
@@ -213,7 +213,7 @@ void far_pyramid(SurfaceFrame sf, vec4 duv, out vec4 A, out vec4 B) {
 // its facets where those of the ending profile would show, as at the sides of a V groove's pyramidal
 // end); an intersected end stops short of the through element's centre line by its own extent (the two
 // bands then tile the junction when their profiles are alike); crossing bands both count. Returns false
-// where F has more list entries than FAR_PATHS_MAX_JOBS (the caller takes the pyramid). The shadow share
+// where F has more list entries than FAR_PATHS_MAX_JOBS, or no area (the caller takes the pyramid). The shadow share
 // is not integrated (A.z = 0).
 
 // Clip [t0, t1] to lo <= f0 + t df < hi.
@@ -237,6 +237,7 @@ bool far_paths(SurfaceFrame sf, vec4 duv, out vec4 A, out vec4 B, out float X) {
     ivec2 lo = clamp(ivec2(floor((sf.uv - ex) * g)), ivec2(0), u_grid_size - 1);
     ivec2 hi = clamp(ivec2(floor((sf.uv + ex) * g)), ivec2(0), u_grid_size - 1);
     float det = duv.x * duv.w - duv.y * duv.z;
+    if (!(abs(det) > 0.0)) return false;  // a footprint of no area (edge on): the pyramid's taps
     mat2 inv = mat2(duv.w, -duv.y, -duv.z, duv.x) / det;  // columns: uv -> (a, b)
     ivec2 c = ivec2(lo.x - 1, lo.y);
     int left = 0;
