@@ -21,15 +21,14 @@ uniform vec4 u_far_scale0;
 uniform vec4 u_far_offset1;
 uniform vec4 u_far_scale1;
 
-// The blend (docs/geometry.md "Far views"). From about a cell a pixel the exact walk's few
-// supersamples (where CSG is needed) start to undersample the footprint, while the statistics, exact over
-// it, are shaded by a model that needs the footprint to hold the features' walls and floors side by side;
-// the weight rises from FAR_BLEND_START to FAR_BLEND_FULL cells (footprint_cells, both times k), from where the statistics
-// alone shade and the walk is skipped. Continuous in the footprint, so a zoom does not pop. Fitted on the
-// bricks (128², sRGB RMSE against 64 spp over the interior, bench/results/far-budget.md).
-// FAR_BLEND_START and FAR_BLEND_FULL (generated from encode/tolerances.py, which the renderer's choice of
-// variants reads too): the footprint (its longer side, in cells) where the statistics start, and where
-// they are all there is.
+// The blend (docs/geometry.md "Far views"). From about a cell a pixel the exact walk's few supersamples
+// (where CSG is needed) start to undersample the footprint, while the statistics, exact over it, are shaded
+// by a model that needs the footprint to hold the features' walls and floors side by side; the weight
+// rises from FAR_BLEND_START to FAR_BLEND_FULL cells (footprint_cells, both times k), from where the
+// statistics alone shade and the walk is skipped. Continuous in the footprint, so a zoom does not pop.
+// Fitted on the bricks, letters, crossing, scratches, cracks and rings, 35° and 5-10° of elevation (128²,
+// sRGB RMSE against 64 spp over the interior; bench/results/far-budget.md). FAR_BLEND_START and
+// FAR_BLEND_FULL are generated from encode/tolerances.py, which the renderer's choice of variants reads too.
 // The statistics' source: the paths up to FAR_PATHS_END cells, the pyramid from FAR_PYRAMID_FULL on
 // (between them, a mix of the two estimates of the same means). The paths' cost grows with the cells the
 // footprint covers; the pyramid's error falls as its texels shrink against the footprint.
@@ -203,19 +202,6 @@ void far_pyramid(SurfaceFrame sf, vec4 duv, out vec4 A, out vec4 B) {
     B = u_far_offset1 + u_far_scale1 * (B / taps);
 }
 
-// From the paths: F's mean of the top surface's quantities, integrated over the elements of the cells F
-// covers. Each element (a quadratic as chords) is taken as straight bands, one per
-// profile edge off the base (h != 0) split into FAR_PATHS_STRIPS strips, each of the edge's facet normal:
-// a strip's area within F and a cell is its width times the length of its middle line there (exact for a
-// straight band whose width holds no corner of F or the cell), clipped to the cell so that an element
-// listed in several cells counts once. The profile is scaled by the perturbation at the chord's middle. A
-// cap element counts as a band of its end profile Q (beyond the end, over the ending profile's width:
-// its facets where those of the ending profile would show, as at the sides of a V groove's pyramidal
-// end); an intersected end stops short of the through element's centre line by its own extent (the two
-// bands then tile the junction when their profiles are alike); crossing bands both count. Returns false
-// where F has more list entries than FAR_PATHS_MAX_JOBS, or no area (the caller takes the pyramid). The shadow share
-// is not integrated (A.z = 0).
-
 // Clip [t0, t1] to lo <= f0 + t df < hi.
 void far_slab(float f0, float df, float lo, float hi, inout float t0, inout float t1) {
     if (abs(df) < 1e-20) {
@@ -228,6 +214,18 @@ void far_slab(float f0, float df, float lo, float hi, inout float t0, inout floa
     t1 = min(t1, max(ta, tb));
 }
 
+// From the paths: F's mean of the top surface's quantities, integrated over the elements of the cells F
+// covers. Each element (a quadratic as chords) is taken as straight bands, one per profile edge off the
+// base (h != 0) split into FAR_PATHS_STRIPS strips, each of the edge's facet normal:
+// a strip's area within F and a cell is its width times the length of its middle line there (exact for a
+// straight band whose width holds no corner of F or the cell), clipped to the cell so that an element
+// listed in several cells counts once. The profile is scaled by the perturbation at the chord's middle. A
+// cap element counts as a band of its end profile Q (beyond the end, over the ending profile's width:
+// its facets where those of the ending profile would show, as at the sides of a V groove's pyramidal
+// end); an intersected end stops short of the through element's centre line by its own extent (the two
+// bands then tile the junction when their profiles are alike); crossing bands both count. Returns false
+// where F has more list entries than FAR_PATHS_MAX_JOBS, or no area (the caller takes the pyramid). The
+// shadow share is not integrated (A.z = 0). X: the cross moment n_u n_v / n_h.
 bool far_paths(SurfaceFrame sf, vec4 duv, out vec4 A, out vec4 B, out float X) {
     X = 0.0;
     A = vec4(0.0);
@@ -285,10 +283,10 @@ bool far_paths(SurfaceFrame sf, vec4 duv, out vec4 A, out vec4 B, out float X) {
         }
         vec2 cmin = vec2(c) / g;
         vec2 cmax = vec2(c + 1) / g;
-        // the chords: as many as keep each within FAR_PATHS_SAG cells of a quadratic (a chord of 1/n of the
-        // parameter strays |p0 - 2 p1 + p2| / (4 n^2) from it), at least FAR_PATHS_PERTURBED where the profile's
-        // scale varies along the element (taken at each chord's middle), at most FAR_PATHS_CHORDS; a line
-        // (p1 its midpoint) is its own chord
+        // the chords: as many as keep each within FAR_PATHS_SAG cells of a quadratic (a chord of 1/n of
+        // the parameter strays |p0 - 2 p1 + p2| / (4 n^2) from it), at least FAR_PATHS_PERTURBED where the
+        // profile's scale varies along the element (taken at each chord's middle), at most FAR_PATHS_CHORDS;
+        // a line (p1 its midpoint) is its own chord
         float bend = length(el.p0 - 2.0 * el.p1 + el.p2) * 0.25 * max(g.x, g.y);
         float want = max(sqrt(bend / FAR_PATHS_SAG), el.perturbation >= 0 ? float(FAR_PATHS_PERTURBED) : 1.0);
         int pieces = int(clamp(ceil(want), 1.0, float(FAR_PATHS_CHORDS)));
@@ -349,7 +347,7 @@ bool far_paths(SurfaceFrame sf, vec4 duv, out vec4 A, out vec4 B, out float X) {
 }
 
 #if CONFIG_FAR_STATS
-// The tests' hook (tests/render/test_render_far.py): the footprint's statistics from the paths written
+// The tests' hook (tests/render/test_render_far_paths.py): the footprint's statistics from the paths written
 // as they are in place of the colour and the AOVs. 1: colour (share.1, share.2, n.h), hit height n.u,
 // normal (n.v, m2.u, m2.v), texture normal (uv, the cross moment n_u n_v / n_h); 2: colour duv.xyz, hit
 // height duv.w, normal (1 where the paths' job list held the footprint, else 0, 0, 0).
@@ -453,7 +451,8 @@ DetailHit detail_far(SurfaceFrame sf, vec4 duv) {
             // the diffuse term and widening the highlight (Toksvig)
             vec2 q = FAR_VIEW_WEIGHT * sf.dir.xy / min(sf.dir.z, -1e-6);
             float mz = max(m.z, 0.05);
-            vec2 mq = vec2(mom.x * q.x + mom.z * q.y, mom.z * q.x + mom.y * q.y);  // the moments' tensor times q
+            // (the moments' tensor times q)
+            vec2 mq = vec2(mom.x * q.x + mom.z * q.y, mom.z * q.x + mom.y * q.y);
             vec3 mv = vec3(m.xy + mq, m.z + dot(m.xy, q)) / max(1.0 + dot(m.xy, q) / mz, 0.1);
             mv.z = max(mv.z, 0.05);
             float len = clamp(length(mv), 1e-4, 1.0);
