@@ -249,6 +249,14 @@ bool far_paths(SurfaceFrame sf, vec4 duv, out vec4 A, out vec4 B, out float X) {
                 ++c.y;
             }
             if (c.y > hi.y) break;
+            // a cell of F's box that F misses (a corner of a turned footprint's box) is skipped: its corners
+            // in F's coordinates all beyond one of F's sides
+            vec2 q00 = inv * (vec2(c) / g - sf.uv);
+            vec2 qa = inv * vec2(1.0 / g.x, 0.0);
+            vec2 qb = inv * vec2(0.0, 1.0 / g.y);
+            vec2 qlo = q00 + min(qa, 0.0) + min(qb, 0.0);
+            vec2 qhi = q00 + max(qa, 0.0) + max(qb, 0.0);
+            if (any(greaterThan(qlo, vec2(0.5))) || any(lessThan(qhi, vec2(-0.5)))) continue;
             vec4 gc = grid_cell(c);
             left = int(gc.g);
             k = int(gc.r);
