@@ -162,7 +162,8 @@ def render(
     table.add_row("mesh", f"{model} · {len(mesh.faces)} triangles · UVs {uv_text}")
     table.add_row("detail", detail_text)
     empty = " · after the empty pass" if renderer.empty_pass_drawn else ""  # (the plain base shaded first)
-    table.add_row("variant", " ".join(f"{k}={v}" for k, v in defines.items()) + empty)
+    far = " · after the far pass" if renderer.far_pass_drawn else ""  # (the far views' statistics alone first)
+    table.add_row("variant", " ".join(f"{k}={v}" for k, v in defines.items()) + empty + far)
     table.add_row("image", f"{width}×{height} · view {view_t[0]:g},{view_t[1]:g},{view_t[2]:g} · "
                   f"light {light_t[0]:g},{light_t[1]:g}")
     sampling = f"--aa, {aa_samples} supersamples where CSG is needed" if aa else f"{passes} spp"
@@ -196,6 +197,7 @@ def render(
         "light": list(light_t),
         "aa": aa,
         "empty_pass": renderer.empty_pass_drawn,
+        "far_pass": renderer.far_pass_drawn,
         "samples": aa_samples if aa else passes,
         "seconds": seconds,  # from the command's start to the written image, and its parts
         "timed": timing is not None,

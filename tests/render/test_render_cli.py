@@ -93,7 +93,21 @@ def test_sidecar_detail_for_every_sample(tmp_path, monkeypatch):
         assert report["encoded_from"].endswith(f"{model}.paths.json")
         # the plain base is shaded first where the grid is mostly empty cells (not the plane's bricks)
         assert report["empty_pass"] is (model != "plane") and ("empty pass" in res.output) is (model != "plane")
+        assert report["far_pass"] is False  # point sampling has no far views
     assert list((tmp_path / "cache").glob("*.exr"))  # encoded once, cached
+
+
+def test_aa_from_afar_draws_the_far_pass_and_says_so(tmp_path, monkeypatch):
+    # the bricks from 16 bounding radii: every footprint is the far views' statistics alone (render/renderer.py)
+    monkeypatch.setenv("PATH_DETAIL_CACHE", str(tmp_path / "cache"))
+    reports = {}
+    for view in ("30,35,16", "30,35,1"):
+        rep = tmp_path / f"{view}.json"
+        res = _run(SAMPLES / "plane.obj", "-o", tmp_path / "p.png", "--size", "32x32", "--aa", "--view", view,
+                   "--report", rep)
+        assert res.exit_code == 0, res.output
+        reports[view] = (json.loads(rep.read_text())["far_pass"], "after the far pass" in res.output)
+    assert reports == {"30,35,16": (True, True), "30,35,1": (False, False)}
 
 
 def test_detail_from_an_encoded_exr_and_a_paths_json(tmp_path, monkeypatch):
