@@ -148,26 +148,9 @@ def footprint_cells_bound(positions: np.ndarray, faces: np.ndarray, uvs: np.ndar
     edge, those are taken whole (a larger part, so a larger bound), which keeps a dense mesh's bound fast."""
     w_px, h_px = size
     g = np.asarray(cells, dtype=np.float64)
-    clip = clip_coordinates(positions, view_projection)
-    tri = clip[faces]                                   # (F, 3, 4)
-    w = tri[..., 3]
-    x, y = tri[..., 0], tri[..., 1]
-    out = ((x > w).all(1) | (x < -w).all(1) | (y > w).all(1) | (y < -w).all(1) | (w <= 0).all(1)
-           | (tri[..., 2] > w).all(1) | (tri[..., 2] < -w).all(1))
-    tri, w, f_uv = tri[~out], w[~out], uvs[faces][~out].astype(np.float64)
-    if not len(tri):
-        return 0.0
-    if (w <= 1e-9).any():
+    s, q, gx, gy, _, crosses = _screen_triangles(positions, faces, uvs, view_projection, size)
+    if crosses:
         return math.inf
-    s = np.stack([(tri[..., 0] / w + 1.0) * 0.5 * w_px, (tri[..., 1] / w + 1.0) * 0.5 * h_px], -1)  # (F, 3, 2)
-    q = np.concatenate([f_uv / w[..., None], 1.0 / w[..., None]], -1)                                 # (F, 3, 3)
-    e1, e2 = s[:, 1] - s[:, 0], s[:, 2] - s[:, 0]
-    det = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
-    keep = det != 0.0  # a triangle of no area on screen gives no fragment
-    s, q, e1, e2, det = s[keep], q[keep], e1[keep], e2[keep], det[keep]
-    dq1, dq2 = q[:, 1] - q[:, 0], q[:, 2] - q[:, 0]                                                   # (F, 3)
-    gx = (dq1 * e2[:, 1:2] - dq2 * e1[:, 1:2]) / det[:, None]   # d q / d x per attribute
-    gy = (dq2 * e1[:, 0:1] - dq1 * e2[:, 0:1]) / det[:, None]   # d q / d y
     # the triangle's part on the screen (grown by pad): its vertices, in screen space (q is affine there);
     # a clipped part has up to 7, the shorter lists padded with their last vertex
     lo, hi = np.array([-pad, -pad]), np.array([w_px + pad, h_px + pad])
@@ -186,33 +169,45 @@ def footprint_cells_bound(positions: np.ndarray, faces: np.ndarray, uvs: np.ndar
     return _bound_over(polys[seen], s[seen, 0], q[seen, 0], gx[seen], gy[seen], g, pad)
 
 
+def _screen_triangles(positions: np.ndarray, faces: np.ndarray, uvs: np.ndarray, view_projection: np.ndarray,
+                      size: tuple[int, int]) -> tuple[np.ndarray, ...]:
+    """The mesh's triangles that can give fragments in this view (not wholly outside a clip plane, of some
+    area on screen): their screen vertices ``s`` (F, 3, 2), ``q = (uv / w, 1 / w)`` (F, 3, 3), affine on the
+    screen with gradients ``gx``, ``gy`` (F, 3) per pixel along x and y, and twice their signed screen areas
+    ``det`` (F,); and whether a kept triangle crosses the camera's plane (those are left out)."""
+    w_px, h_px = size
+    tri = clip_coordinates(positions, view_projection)[faces]    # (F, 3, 4)
+    w = tri[..., 3]
+    x, y = tri[..., 0], tri[..., 1]
+    out = ((x > w).all(1) | (x < -w).all(1) | (y > w).all(1) | (y < -w).all(1) | (w <= 0).all(1)
+           | (tri[..., 2] > w).all(1) | (tri[..., 2] < -w).all(1))
+    tri, w, f_uv = tri[~out], w[~out], uvs[faces][~out].astype(np.float64)
+    behind = (w <= 1e-9).any(1)
+    tri, w, f_uv = tri[~behind], w[~behind], f_uv[~behind]
+    s = np.stack([(tri[..., 0] / w + 1.0) * 0.5 * w_px, (tri[..., 1] / w + 1.0) * 0.5 * h_px], -1)  # (F, 3, 2)
+    q = np.concatenate([f_uv / w[..., None], 1.0 / w[..., None]], -1)                                 # (F, 3, 3)
+    e1, e2 = s[:, 1] - s[:, 0], s[:, 2] - s[:, 0]
+    det = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
+    keep = det != 0.0  # a triangle of no area on screen gives no fragment
+    s, q, e1, e2, det = s[keep], q[keep], e1[keep], e2[keep], det[keep]
+    dq1, dq2 = q[:, 1] - q[:, 0], q[:, 2] - q[:, 0]                                                   # (F, 3)
+    gx = (dq1 * e2[:, 1:2] - dq2 * e1[:, 1:2]) / det[:, None]   # d q / d x per attribute
+    gy = (dq2 * e1[:, 0:1] - dq1 * e2[:, 0:1]) / det[:, None]   # d q / d y
+    return s, q, gx, gy, det, bool(behind.any())
+
+
 def footprint_cells_share(positions: np.ndarray, faces: np.ndarray, uvs: np.ndarray,
                           view_projection: np.ndarray, size: tuple[int, int], cells: tuple[int, int],
                           threshold: float) -> float:
     """An estimate of the share of the mesh's area on screen (its triangles in front of the camera, both
     sides, unclipped) whose footprint reaches ``threshold`` cells as ``far_weight`` measures it (the
     geometric mean of the UV changes per pixel along x and y, in cells), each triangle judged at its
-    centroid on screen: what the far pass can take over (``Renderer``'s choice to draw it; not a bound)."""
-    w_px, h_px = size
+    centroid on screen: what the far pass can take over (``Renderer``'s choice to draw it; not a bound; a
+    triangle crossing the camera's plane is left out)."""
     g = np.asarray(cells, dtype=np.float64)
-    tri = clip_coordinates(positions, view_projection)[faces]
-    w = tri[..., 3]
-    x, y = tri[..., 0], tri[..., 1]
-    keep = ~(((x > w).all(1) | (x < -w).all(1) | (y > w).all(1) | (y < -w).all(1)) | (w <= 1e-9).any(1))
-    tri, w, f_uv = tri[keep], w[keep], uvs[faces][keep].astype(np.float64)
-    if not len(tri):
+    _, q, gx, gy, det, _ = _screen_triangles(positions, faces, uvs, view_projection, size)
+    if not len(det):
         return 0.0
-    s = np.stack([(tri[..., 0] / w + 1.0) * 0.5 * w_px, (tri[..., 1] / w + 1.0) * 0.5 * h_px], -1)
-    q = np.concatenate([f_uv / w[..., None], 1.0 / w[..., None]], -1)
-    e1, e2 = s[:, 1] - s[:, 0], s[:, 2] - s[:, 0]
-    det = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
-    ok = det != 0.0
-    if not ok.any():
-        return 0.0
-    q, e1, e2, det = q[ok], e1[ok], e2[ok], det[ok]
-    dq1, dq2 = q[:, 1] - q[:, 0], q[:, 2] - q[:, 0]
-    gx = (dq1 * e2[:, 1:2] - dq2 * e1[:, 1:2]) / det[:, None]
-    gy = (dq2 * e1[:, 0:1] - dq1 * e2[:, 0:1]) / det[:, None]
     qc = q.mean(1)
     sides = [np.linalg.norm((d[:, :2] * qc[:, 2:3] - qc[:, :2] * d[:, 2:3]) * g, axis=1) / qc[:, 2] ** 2
              for d in (gx, gy)]
@@ -306,8 +301,9 @@ class RenderOptions:
     # and context.masks_branches; True/False: always/never)
     empty_pass: bool | None = None
     # the far pass (draw): with --aa, the fragments whose footprint the far views' statistics alone shade drawn
-    # by a program of the far colour alone first, in views where some footprint can be that wide, on a GL
-    # that masks branches (None: context.masks_branches; True/False: always/never)
+    # by a program of the far colour alone first, in views where enough footprints are estimated to be that
+    # wide (encode.tolerances.FAR_PASS_MIN_SHARE), on a GL that masks branches (None: context.masks_branches;
+    # True/False: always/never)
     far_pass: bool | None = None
     background: tuple[float, float, float] = (0.02, 0.02, 0.025)
     light_color: tuple[float, float, float] = (1.0, 1.0, 1.0)
@@ -405,9 +401,9 @@ class Renderer(ProgramOwner):
         self._empty_programs: dict[bool, tuple[moderngl.Program, moderngl.VertexArray]] = {}
         self._far_program: tuple[moderngl.Program, moderngl.VertexArray] | None = None
         self._far_reach = False  # enough of the last view's footprints reach FAR_BLEND_FULL (the far pass)
-        # the empty pass's rule (None options): decided once, not per frame
+        # the passes' rules (None options): decided once, not per frame
         self._far_wanted = masks_branches(self.ctx)
-        self._empty_wanted = detail is not None and masks_branches(self.ctx) and (
+        self._empty_wanted = detail is not None and self._far_wanted and (
             float((detail.grid[..., 1] < 0.5).mean()) >= EMPTY_PASS_MIN_SHARE["aa" if self.options.aa else "point"])
         self._vbo, self._ibo = mesh_buffers(self.ctx, mesh)
         self._make_framebuffers(size)
